@@ -1,0 +1,180 @@
+r"""Log-barrier Newton methods for the margin problems of paper 003 at fixed contacts.
+
+Both solve :math:`\max t` subject to :math:`c_j^T u - t \ge \|B_j^T u\|` for every margin term *j*
+(i.e. :math:`t \le \min_i \zeta_i(u)`), with ``u`` either on the unit sphere (the non-convex problem of
+Theorem 3 / eq. 40 at rho = 0) or in the unit ball (a convex relaxation that is exact whenever the
+optimum is >= 0).  The cone constraints enter through the standard second-order-cone barrier
+:math:`\log(a^2 - \|y\|^2)`, so the non-smooth apex of a cone (a contact with zero tangential movement,
+common at the optimum) is handled without special cases.  The barrier weight ``tau`` is driven from
+``tau0`` to ``tau_min`` (relative to the problem's scale) by factors of ``tau_factor``; each stage is
+solved by (Riemannian, on the sphere) Newton steps with a backtracking line search.
+
+These are internal: :func:`graspkit.closure.force_closure` decides where to start them and how to
+certify the result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._wrench_sets import WrenchTerms
+
+__all__ = ["maximize_on_sphere", "maximize_in_ball"]
+
+
+def _parts(terms: WrenchTerms, u: np.ndarray, t: float):
+    a = terms.c @ u - t
+    y = np.einsum("w,jwk->jk", u, terms.B)
+    return a, y
+
+
+def _feasible(terms: WrenchTerms, u: np.ndarray, t: float, soc: np.ndarray, ball: bool) -> bool:
+    a, y = _parts(terms, u, t)
+    ny = np.linalg.norm(y, axis=1)
+    if not np.all(a > 0) or not np.all(a[soc] ** 2 - ny[soc] ** 2 > 0):
+        return False
+    return not ball or float(u @ u) < 1.0
+
+
+def _objective(terms, u, t, tau, soc, ball):
+    a, y = _parts(terms, u, t)
+    s = np.where(soc, a * a - np.einsum("jk,jk->j", y, y), a)
+    val = t + tau * np.sum(np.log(s))
+    if ball:
+        val += tau * np.log(1.0 - u @ u)
+    return val
+
+
+def _derivatives(terms, u, t, tau, soc, ball):
+    """Gradient (n,) and Hessian (n, n) of the barrier objective in z = (u, t)."""
+    w = u.shape[0]
+    J = terms.c.shape[0]
+    a, y = _parts(terms, u, t)
+    g = np.concatenate([terms.c, -np.ones((J, 1))], axis=1)  # (J, n)
+    Bt = np.concatenate([terms.B, np.zeros((J, 1, 3))], axis=1)  # (J, n, 3)
+    s = np.where(soc, a * a - np.einsum("jk,jk->j", y, y), a)
+    By = np.einsum("jnk,jk->jn", Bt, y)
+    grad_s = np.where(soc[:, None], 2 * a[:, None] * g - 2 * By, g)
+    dphi = grad_s / s[:, None]
+    hess_s = np.where(
+        soc[:, None, None],
+        2 * np.einsum("jn,jm->jnm", g, g) - 2 * np.einsum("jnk,jmk->jnm", Bt, Bt),
+        0.0,
+    )
+    d2phi = hess_s / s[:, None, None] - np.einsum("jn,jm->jnm", dphi, dphi)
+    grad = tau * dphi.sum(axis=0)
+    grad[w] += 1.0
+    hess = tau * d2phi.sum(axis=0)
+    if ball:
+        q = 1.0 - u @ u
+        gb = np.zeros(w + 1)
+        gb[:w] = -2 * u / q
+        hb = np.zeros((w + 1, w + 1))
+        hb[:w, :w] = -2 * np.eye(w) / q
+        hb -= np.outer(gb, gb)
+        grad += tau * gb
+        hess += tau * hb
+    return grad, hess
+
+
+def _tangent_basis(u: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the complement of unit ``u``: shape (w, w-1)."""
+    w = u.shape[0]
+    q, _ = np.linalg.qr(np.column_stack([u, np.eye(w)]))
+    return q[:, 1:w]
+
+
+def _newton_stage(terms, u, t, tau, soc, sphere, ball, max_iter=60, tol=1e-15):
+    w = u.shape[0]
+    for _ in range(max_iter):
+        grad, hess = _derivatives(terms, u, t, tau, soc, ball)
+        if sphere:
+            Q = _tangent_basis(u)
+            Z = np.zeros((w + 1, w))
+            Z[:w, : w - 1] = Q
+            Z[w, w - 1] = 1.0
+            lam = float(u @ grad[:w])
+            H = Z.T @ hess @ Z
+            H[: w - 1, : w - 1] -= lam * np.eye(w - 1)
+            g = Z.T @ grad
+        else:
+            H, g = hess, grad
+        evals, evecs = np.linalg.eigh(0.5 * (H + H.T))
+        shift = max(0.0, evals.max() + 1e-12 * max(1.0, abs(evals).max()))
+        # Newton direction for maximisation: solve (-H + shift) d = g
+        d = evecs @ ((evecs.T @ g) / (shift - evals))
+        decrement = float(g @ d)
+        if decrement <= tol * max(1.0, tau):
+            break
+        f0 = _objective(terms, u, t, tau, soc, ball)
+        step = 1.0
+        while step > 1e-20:
+            if sphere:
+                du = Z[:w] @ (step * d)
+                un = u + du
+                un /= np.linalg.norm(un)
+                tn = t + step * d[-1]
+            else:
+                un = u + step * d[:w]
+                tn = t + step * d[w]
+            if _feasible(terms, un, tn, soc, ball):
+                fn = _objective(terms, un, tn, tau, soc, ball)
+                if fn >= f0 + 0.25 * step * decrement or (step < 1e-12 and fn >= f0):
+                    break
+            step *= 0.5
+        else:
+            break
+        if step <= 1e-20:
+            break
+        u, t = un, tn
+    return u, t
+
+
+def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: float, tau_min: float, tau_factor: float):
+    soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
+    S = terms.scale
+    u = np.asarray(u0, dtype=float).copy()
+    if sphere:
+        u /= np.linalg.norm(u)
+    J = len(terms.c)
+    tau = tau0 * S
+    t = float(terms.h(u)) - (J + 1) * tau
+    while not _feasible(terms, u, t, soc, ball):  # pragma: no cover - defensive
+        t -= S
+    while True:
+        u, t = _newton_stage(terms, u, t, tau, soc, sphere, ball)
+        if tau <= tau_min * S:
+            break
+        tau /= tau_factor
+    return u
+
+
+def maximize_on_sphere(
+    terms: WrenchTerms,
+    u0: np.ndarray,
+    *,
+    tau0: float = 1e-2,
+    tau_min: float = 1e-13,
+    tau_factor: float = 100.0,
+) -> tuple[np.ndarray, float]:
+    """Local maximum of ``h(u) = min_i zeta_i(u)`` on the unit sphere near ``u0``: ``(u, h(u))``."""
+    u = _solve(terms, u0, True, False, tau0, tau_min, tau_factor)
+    return u, float(terms.h(u))
+
+
+def maximize_in_ball(
+    terms: WrenchTerms,
+    u0: np.ndarray | None = None,
+    *,
+    tau0: float = 1e-2,
+    tau_min: float = 1e-13,
+    tau_factor: float = 100.0,
+) -> tuple[np.ndarray, float]:
+    """Global maximum of the concave ``h`` over the unit ball (convex): ``(u, h(u))``.
+
+    The maximum is >= 0 (at u = 0); when it is > 0 it is attained on the sphere and equals zeta*.
+    """
+    w = terms.c.shape[1]
+    u = np.zeros(w) if u0 is None else 0.5 * np.asarray(u0, dtype=float) / max(1.0, np.linalg.norm(u0))
+    u = _solve(terms, u, False, True, tau0, tau_min, tau_factor)
+    return u, float(terms.h(u))
