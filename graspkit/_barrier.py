@@ -22,72 +22,80 @@ from ._wrench_sets import WrenchTerms
 __all__ = ["maximize_on_sphere", "maximize_in_ball"]
 
 
-def _parts(terms: WrenchTerms, u: np.ndarray, t: float):
-    a = terms.c @ u - t
-    y = np.einsum("w,jwk->jk", u, terms.B)
-    return a, y
+class _Problem:
+    """Constant data of one barrier problem, precomputed once: term rows g_j = (c_j, -1) and the
+    constant Hessians of the barrier arguments s_j(z) (quadratic in z = (u, t))."""
 
+    def __init__(self, terms: WrenchTerms, ball: bool) -> None:
+        J, w = terms.c.shape
+        self.w = w
+        self.ball = ball
+        self.c = terms.c
+        self.B = terms.B
+        self.soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
+        self.g = np.concatenate([terms.c, -np.ones((J, 1))], axis=1)  # (J, n)
+        self.Bt = np.concatenate([terms.B, np.zeros((J, 1, 3))], axis=1)  # (J, n, 3)
+        hs = 2 * np.einsum("jn,jm->jnm", self.g, self.g) - 2 * np.einsum("jnk,jmk->jnm", self.Bt, self.Bt)
+        self.hess_s = np.where(self.soc[:, None, None], hs, 0.0)
 
-def _feasible(terms: WrenchTerms, u: np.ndarray, t: float, soc: np.ndarray, ball: bool) -> bool:
-    a, y = _parts(terms, u, t)
-    ny = np.linalg.norm(y, axis=1)
-    if not np.all(a > 0) or not np.all(a[soc] ** 2 - ny[soc] ** 2 > 0):
-        return False
-    return not ball or float(u @ u) < 1.0
+    def parts(self, u: np.ndarray, t: float):
+        a = self.c @ u - t
+        y = u @ self.B
+        s = np.where(self.soc, a * a - (y * y).sum(axis=1), a)
+        return a, y, s
 
+    def feasible(self, u: np.ndarray, t: float) -> bool:
+        return self.objective(u, t, 1.0) is not None
 
-def _objective(terms, u, t, tau, soc, ball):
-    a, y = _parts(terms, u, t)
-    s = np.where(soc, a * a - np.einsum("jk,jk->j", y, y), a)
-    val = t + tau * np.sum(np.log(s))
-    if ball:
-        val += tau * np.log(1.0 - u @ u)
-    return val
+    def objective(self, u: np.ndarray, t: float, tau: float) -> float | None:
+        """Barrier objective, or None outside its domain."""
+        a, _, s = self.parts(u, t)
+        if a.min() <= 0 or s.min() <= 0:
+            return None
+        val = t + tau * float(np.log(s).sum())
+        if self.ball:
+            q = 1.0 - float(u @ u)
+            if q <= 0:
+                return None
+            val += tau * np.log(q)
+        return val
 
-
-def _derivatives(terms, u, t, tau, soc, ball):
-    """Gradient (n,) and Hessian (n, n) of the barrier objective in z = (u, t)."""
-    w = u.shape[0]
-    J = terms.c.shape[0]
-    a, y = _parts(terms, u, t)
-    g = np.concatenate([terms.c, -np.ones((J, 1))], axis=1)  # (J, n)
-    Bt = np.concatenate([terms.B, np.zeros((J, 1, 3))], axis=1)  # (J, n, 3)
-    s = np.where(soc, a * a - np.einsum("jk,jk->j", y, y), a)
-    By = np.einsum("jnk,jk->jn", Bt, y)
-    grad_s = np.where(soc[:, None], 2 * a[:, None] * g - 2 * By, g)
-    dphi = grad_s / s[:, None]
-    hess_s = np.where(
-        soc[:, None, None],
-        2 * np.einsum("jn,jm->jnm", g, g) - 2 * np.einsum("jnk,jmk->jnm", Bt, Bt),
-        0.0,
-    )
-    d2phi = hess_s / s[:, None, None] - np.einsum("jn,jm->jnm", dphi, dphi)
-    grad = tau * dphi.sum(axis=0)
-    grad[w] += 1.0
-    hess = tau * d2phi.sum(axis=0)
-    if ball:
-        q = 1.0 - u @ u
-        gb = np.zeros(w + 1)
-        gb[:w] = -2 * u / q
-        hb = np.zeros((w + 1, w + 1))
-        hb[:w, :w] = -2 * np.eye(w) / q
-        hb -= np.outer(gb, gb)
-        grad += tau * gb
-        hess += tau * hb
-    return grad, hess
+    def derivatives(self, u: np.ndarray, t: float, tau: float):
+        """Gradient (n,) and Hessian (n, n) of the barrier objective in z = (u, t)."""
+        w = self.w
+        a, y, s = self.parts(u, t)
+        By = (self.Bt @ y[:, :, None])[:, :, 0]
+        grad_s = np.where(self.soc[:, None], 2 * a[:, None] * self.g - 2 * By, self.g)
+        dphi = grad_s / s[:, None]
+        grad = tau * dphi.sum(axis=0)
+        grad[w] += 1.0
+        hess = tau * (np.tensordot(1.0 / s, self.hess_s, axes=1) - dphi.T @ dphi)
+        if self.ball:
+            q = 1.0 - u @ u
+            gb = np.zeros(w + 1)
+            gb[:w] = -2 * u / q
+            hb = np.zeros((w + 1, w + 1))
+            hb[:w, :w] = -2 * np.eye(w) / q
+            hb -= np.outer(gb, gb)
+            grad += tau * gb
+            hess += tau * hb
+        return grad, hess
 
 
 def _tangent_basis(u: np.ndarray) -> np.ndarray:
     """Orthonormal basis of the complement of unit ``u``: shape (w, w-1)."""
     w = u.shape[0]
-    q, _ = np.linalg.qr(np.column_stack([u, np.eye(w)]))
-    return q[:, 1:w]
+    k = int(np.argmax(np.abs(u)))
+    v = u.copy()
+    v[k] += np.copysign(1.0, u[k])  # Householder vector mapping u to -+e_k
+    H = np.eye(w) - np.outer(v, v) * (2.0 / (v @ v))
+    return np.delete(H, k, axis=1)
 
 
-def _newton_stage(terms, u, t, tau, soc, sphere, ball, max_iter=60, tol=1e-15):
+def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15):
     w = u.shape[0]
     for _ in range(max_iter):
-        grad, hess = _derivatives(terms, u, t, tau, soc, ball)
+        grad, hess = pb.derivatives(u, t, tau)
         if sphere:
             Q = _tangent_basis(u)
             Z = np.zeros((w + 1, w))
@@ -106,7 +114,7 @@ def _newton_stage(terms, u, t, tau, soc, sphere, ball, max_iter=60, tol=1e-15):
         decrement = float(g @ d)
         if decrement <= tol * max(1.0, tau):
             break
-        f0 = _objective(terms, u, t, tau, soc, ball)
+        f0 = pb.objective(u, t, tau)
         step = 1.0
         while step > 1e-20:
             if sphere:
@@ -117,8 +125,8 @@ def _newton_stage(terms, u, t, tau, soc, sphere, ball, max_iter=60, tol=1e-15):
             else:
                 un = u + step * d[:w]
                 tn = t + step * d[w]
-            if _feasible(terms, un, tn, soc, ball):
-                fn = _objective(terms, un, tn, tau, soc, ball)
+            fn = pb.objective(un, tn, tau)
+            if fn is not None:
                 if fn >= f0 + 0.25 * step * decrement or (step < 1e-12 and fn >= f0):
                     break
             step *= 0.5
@@ -131,7 +139,7 @@ def _newton_stage(terms, u, t, tau, soc, sphere, ball, max_iter=60, tol=1e-15):
 
 
 def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: float, tau_min: float, tau_factor: float):
-    soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
+    pb = _Problem(terms, ball)
     S = terms.scale
     u = np.asarray(u0, dtype=float).copy()
     if sphere:
@@ -139,10 +147,10 @@ def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: f
     J = len(terms.c)
     tau = tau0 * S
     t = float(terms.h(u)) - (J + 1) * tau
-    while not _feasible(terms, u, t, soc, ball):  # pragma: no cover - defensive
+    while not pb.feasible(u, t):  # pragma: no cover - defensive
         t -= S
     while True:
-        u, t = _newton_stage(terms, u, t, tau, soc, sphere, ball)
+        u, t = _newton_stage(pb, u, t, tau, sphere)
         if tau <= tau_min * S:
             break
         tau /= tau_factor
