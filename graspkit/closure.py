@@ -65,6 +65,8 @@ from .grasp import Grasp
 
 __all__ = ["ClosureResult", "force_closure"]
 
+JOGGLE_SLACK = 1e-9  # relative widening of the polytope bound when qhull joggled its input
+
 
 @dataclass(frozen=True, eq=False)
 class ClosureResult:
@@ -138,11 +140,21 @@ def _random_units(rng: np.random.Generator, n: int, w: int) -> np.ndarray:
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
-def _hull(points: np.ndarray) -> ConvexHull | None:
+def _hull(points: np.ndarray) -> tuple[ConvexHull | None, bool]:
+    """qhull's hull of ``points``, and whether it had to joggle them.
+
+    The points lie on low-dimensional discs, a nearly degenerate input on which qhull's exact merging
+    can fail; the retry joggles the input ('QJ', a perturbation of about 1e-11 of the coordinate
+    range), which always gives a simplicial hull.
+    """
     try:
-        return ConvexHull(points)
+        return ConvexHull(points), False
     except (QhullError, ValueError):
-        return None
+        pass
+    try:
+        return ConvexHull(points, qhull_options="QJ Pp"), True
+    except (QhullError, ValueError):  # pragma: no cover - flat input, excluded by the rank test
+        return None, False
 
 
 def _polish(terms: WrenchTerms, starts: list[np.ndarray]) -> tuple[np.ndarray, float]:
@@ -248,32 +260,36 @@ def force_closure(
         u = np.linalg.svd(G)[0][:, -1]  # G^T u = 0: every contact sees zero movement
         return result(u, float(terms.h(u)), max(0.0, float(terms.h(u))), "rank", certified_open=True)
 
+    tried_outside = False
     for refine in (1, 4):
         pts = inner_polytope_points(terms, circle_points * refine, sphere_points * refine)
-        hull = _hull(pts)
+        hull, joggled = _hull(pts)
         if hull is None:
             break
         normals = hull.equations[:, :-1]
         offsets = -hull.equations[:, -1]
         inner = float(offsets.min())
-        if inner > tol or terms.exact_polytope:
+        if inner > tol:
             break
-        res = outside()
-        if res is not None:
-            return res
+        if not tried_outside:  # the origin is not inside K_in: maybe not inside K either
+            tried_outside = True
+            res = outside()
+            if res is not None:
+                return res
         if terms.exact_polytope:
-            break
+            break  # K_in = K: the origin is on its boundary (marginal)
 
     if hull is None:  # pragma: no cover - full rank grasps always have a full-dimensional K
-        res = outside()
+        res = None if tried_outside else outside()
         if res is not None:
             return res
         u, val = _polish(terms, extra or list(_random_units(rng, 4, w)))
         return result(u, val, max(val, 0.0), "polish")
 
-    hi = -inner
+    # a joggled hull is inner only up to the joggle: widen the bound by far more than it
+    hi = -inner + (JOGGLE_SLACK * terms.scale if joggled else 0.0)
     exact_vals = terms.h(-normals)  # value of the true problem at each facet direction
-    if terms.exact_polytope:
+    if terms.exact_polytope and not joggled:
         f = int(np.argmin(offsets))
         u = -normals[f]
         val = float(terms.h(u))
