@@ -69,6 +69,13 @@ class WrenchTerms:
             out[..., i] = np.minimum(out[..., i], tm[..., j])
         return out
 
+    def support_points(self, v: np.ndarray) -> np.ndarray:
+        """For every term, the point of its set ``c + B x`` (``||x|| <= 1``) furthest along ``v``: (J, w)."""
+        y = v @ self.B  # (J, 3)
+        ny = np.linalg.norm(y, axis=1)
+        x = np.divide(y, ny[:, None], out=np.zeros_like(y), where=ny[:, None] > 0)
+        return self.c + np.einsum("jwk,jk->jw", self.B, x)
+
     def h(self, u: np.ndarray) -> np.ndarray:
         """:math:`\\min_i \\zeta_i(u)`, shape (...)."""
         return self.term_margins(u).min(axis=-1)

@@ -157,6 +157,47 @@ def _hull(points: np.ndarray) -> tuple[ConvexHull | None, bool]:
         return None, False
 
 
+def _adapted_inner_polytope(terms: WrenchTerms, pts: np.ndarray, tol: float, rtol: float, max_rounds: int):
+    """Refine an inner polytope of K around its facet nearest the origin.
+
+    Each round takes the nearest facet (normal ``a``, offset ``b``), and adds the exact support
+    points of every wrench set in direction ``a``.  The true inradius ``r`` of K about the origin
+    satisfies ``b <= r <= sigma_K(a)``, so the round stops when ``sigma_K(a) - b <= rtol * b`` with
+    ``b > tol`` ("inside": force closure is certified) or when ``sigma_K(a) <= tol`` ("outside":
+    the plane through the origin with normal ``a`` supports K within tolerance).
+    Returns ``(hull, joggled, normals, offsets, inner, status)``.
+    """
+    status = "undecided"
+    hull = normals = offsets = None
+    joggled = False
+    inner = -np.inf
+    for _ in range(max_rounds):
+        hull, joggled = _hull(pts)
+        if hull is None:
+            break
+        normals = hull.equations[:, :-1]
+        offsets = -hull.equations[:, -1]
+        f = int(np.argmin(offsets))
+        inner = float(offsets[f])
+        a = normals[f]
+        sup = terms.support_points(a)
+        heights = sup @ a
+        sigma = float(heights.max())
+        if inner > tol and sigma - inner <= rtol * inner:
+            status = "inside"
+            break
+        if sigma <= tol:
+            status = "outside"
+            break
+        new = sup[heights > inner + 1e-12 * terms.scale]
+        if len(new) == 0:  # pragma: no cover - sigma > inner always yields a point
+            break
+        pts = np.vstack([pts, new])
+    if status == "undecided" and inner > tol:
+        status = "inside"
+    return hull, joggled, normals, offsets, inner, status
+
+
 def _polish(terms: WrenchTerms, starts: list[np.ndarray]) -> tuple[np.ndarray, float]:
     best_u, best = None, -np.inf
     for u0 in starts:
@@ -174,8 +215,10 @@ def force_closure(
     seed: int | None = 0,
     random_starts: int = 1,
     max_polish: int = 2,
-    circle_points: int = 16,
-    sphere_points: int = 32,
+    circle_points: int = 8,
+    sphere_points: int = 16,
+    bracket_rtol: float = 0.05,
+    max_refinements: int = 60,
     marginal_tol: float = 1e-9,
 ) -> ClosureResult:
     """Exact force-closure test and its quality :math:`\\zeta^*` (paper 003, Theorem 3, Algorithm 1).
@@ -194,7 +237,16 @@ def force_closure(
     max_polish : int, default 2
         At most this many distinct candidate facets are polished.
     circle_points, sphere_points : int
-        Resolution of the inner polytope (affects only speed and the tightness of ``bracket``).
+        Resolution of the starting inner polytope: points per friction circle and per soft-elliptic
+        ellipsoid.  The polytope is then refined where it matters (see ``bracket_rtol``); neither
+        changes ``zeta_star``, only speed and the width of ``bracket``.
+    bracket_rtol : float, default 0.05
+        The inner polytope is refined, by adding the exact support points of every contact's wrench
+        set in the direction of its nearest facet, until that facet is within this relative
+        distance of a true supporting plane of K (so ``bracket`` is at most about this wide,
+        relative to ``|zeta_star|``), or until the origin is shown not to be inside K.
+    max_refinements : int, default 60
+        At most this many refinement rounds.
     marginal_tol : float, default 1e-9
         Relative tolerance (times ``scale = max_i ||[n_i; r_i x n_i]||``) for calling a grasp marginal.
 
@@ -260,29 +312,13 @@ def force_closure(
         u = np.linalg.svd(G)[0][:, -1]  # G^T u = 0: every contact sees zero movement
         return result(u, float(terms.h(u)), max(0.0, float(terms.h(u))), "rank", certified_open=True)
 
-    tried_outside = False
-    for refine in (1, 4):
-        pts = inner_polytope_points(terms, circle_points * refine, sphere_points * refine)
-        hull, joggled = _hull(pts)
-        if hull is None:
-            break
-        normals = hull.equations[:, :-1]
-        offsets = -hull.equations[:, -1]
-        inner = float(offsets.min())
-        if inner > tol:
-            break
-        if not tried_outside:  # the origin is not inside K_in: maybe not inside K either
-            tried_outside = True
-            res = outside()
-            if res is not None:
-                return res
-        if terms.exact_polytope:
-            break  # K_in = K: the origin is on its boundary (marginal)
-
-    if hull is None:  # pragma: no cover - full rank grasps always have a full-dimensional K
-        res = None if tried_outside else outside()
+    pts = inner_polytope_points(terms, circle_points, sphere_points)
+    hull, joggled, normals, offsets, inner, status = _adapted_inner_polytope(terms, pts, tol, bracket_rtol, max_refinements)
+    if status != "inside":
+        res = outside()
         if res is not None:
             return res
+    if hull is None:  # pragma: no cover - full rank grasps always have a full-dimensional K
         u, val = _polish(terms, extra or list(_random_units(rng, 4, w)))
         return result(u, val, max(val, 0.0), "polish")
 

@@ -54,12 +54,13 @@ def test_motion_attains_zeta_star_and_bracket_contains_it(name, request):
     assert recomputed_margins(grasp, res.motion).min() == pytest.approx(res.zeta_star, abs=1e-13)
     lo, hi = res.bracket
     assert lo <= res.zeta_star <= hi < 0
-    # the inner polytope's bound is a real bound, and close: a 16-gon inscribed in a friction circle
-    # loses 1 - cos(pi/16) = 1.9% of its radius, so the bracket is a few per cent wide
-    assert hi - lo < 0.03 * abs(res.zeta_star)
-    fine = force_closure(grasp, circle_points=64, sphere_points=128)
-    assert fine.zeta_star == pytest.approx(res.zeta_star, abs=1e-10)
-    assert fine.bracket[1] - fine.bracket[0] < 0.3 * (hi - lo)
+    # the inner polytope's bound is a real bound, refined until it is within bracket_rtol (5%)
+    # of a true supporting plane of K; asking for 1e-6 squeezes the certified interval to that width
+    assert hi - lo <= 0.05 * abs(res.zeta_star)
+    tight = force_closure(grasp, bracket_rtol=1e-6)
+    assert tight.zeta_star == pytest.approx(res.zeta_star, abs=1e-10)
+    assert tight.bracket[0] <= tight.zeta_star <= tight.bracket[1]
+    assert tight.bracket[1] - tight.bracket[0] <= 2e-6 * abs(res.zeta_star)
 
 
 def test_wedge_binding_contacts(wedge):
@@ -156,3 +157,15 @@ def test_result_to_dict_is_json_ready(wedge):
     assert set(["force_closure", "zeta_star", "motion", "bracket", "marginal"]) <= d.keys()
     assert len(d["motion"]) == 6
     json.dumps(d)
+
+
+@pytest.mark.parametrize("name", ["wedge", "pipe"])
+def test_global_optimum_is_certified_to_1e_10(name, request):
+    # Refining the inner polytope until its nearest facet is within 1e-10 of a supporting plane of K
+    # proves (up to floating point) that no direction beats zeta*: the bracket [attained, bound]
+    # closes to about 1e-11, far inside the 1e-8 the issue asks of 20 seeds.
+    grasp = request.getfixturevalue(name)
+    res = force_closure(grasp, bracket_rtol=1e-10)
+    lo, hi = res.bracket
+    assert lo == res.zeta_star
+    assert hi - lo < 1e-10
