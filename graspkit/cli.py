@@ -8,8 +8,9 @@ missing optional dependency), with the one-line message ``graspkit: error: <mess
 no traceback; 1 on an internal error (a bug: ``graspkit: internal error: ...``; run again with
 ``--debug`` to see the traceback -- ``--debug`` re-raises every error).
 
-Adding a subcommand: write ``run(args) -> int`` and, if it takes options, ``configure(parser)``, and
-register them with :func:`subcommand`::
+Adding a subcommand: in a new module ``graspkit/commands/<name>.py`` (imported automatically), write
+``run(args) -> int`` and, if it takes options, ``configure(parser)``, and register them with
+:func:`subcommand` (``from graspkit.cli import subcommand, add_file_argument, add_json_flag, load, emit``)::
 
     def _configure_forces(p):
         add_file_argument(p)
@@ -201,7 +202,22 @@ def _closure(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- main
 
 
+def _load_command_modules() -> None:
+    """Import every module of :mod:`graspkit.commands`: each registers its subcommands on import.
+
+    One module per analysis keeps this file untouched when an analysis adds a command.
+    """
+    import importlib
+    import pkgutil
+
+    from . import commands
+
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        importlib.import_module(f"{commands.__name__}.{info.name}")
+
+
 def build_parser() -> argparse.ArgumentParser:
+    _load_command_modules()
     parser = argparse.ArgumentParser(
         prog="graspkit",
         description="Analytic robotic grasp analysis on grasp files (YAML or JSON).",
