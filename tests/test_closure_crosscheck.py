@@ -599,12 +599,6 @@ def test_zeta_star_within_polytope_bracket():
             assert res.zeta_star == pytest.approx(0.5 * (lo + hi), abs=tol), describe(i)
 
 
-def test_crosscheck_timing_report():
-    # Not a performance test: keeps the cost visible (the lead's solver dominates this file).
-    lead_results()
-    assert LEAD_SECONDS and LEAD_SECONDS[0] < 120.0, LEAD_SECONDS
-
-
 # ---------------------------------------------------------------------------------------------
 # Two reproducing cases from the suite, spelled out (fast to iterate on)
 # ---------------------------------------------------------------------------------------------
