@@ -249,42 +249,39 @@ from graspkit.forces import least_friction, three_finger_spatial  # noqa: E402
 from graspkit.forces.general import paper_candidates_3d  # noqa: E402
 
 
-def _clarabel_residual(p, n, mu):
-    """min ||G f||_2 over forces in the exact circular cones with sum f_n = 1 (clarabel SOCP).
-    Zero iff an equilibrium exists at friction mu."""
+def _clarabel_margin(p, n, theta):
+    """Largest s such that an equilibrium G f = 0 with sum n_i.f_i = 1 has every force at least s
+    inside its cone of half-angle theta: cos(theta)||f_t,i|| <= sin(theta) n_i.f_i - s (clarabel SOCP).
+
+    s >= 0 iff an equilibrium exists at friction tan(theta); s is concave in theta and crosses 0 with
+    a non-zero slope at mu*, so a sign test just above and just below mu* is well conditioned (a
+    residual min ||G f|| is not: it can grow only quadratically below mu*).  The cone is written by
+    its half-angle so that steep cones (mu ~ 200) stay well scaled.  -inf when no equilibrium exists
+    at any friction."""
     import clarabel
     from scipy import sparse
 
     m = len(p)
-    nv = 3 * m + 1  # f_1..f_m (world coordinates), t
-    rows_A, rows_b, cones = [], [], []
+    nv = 3 * m + 1  # f_1..f_m (world coordinates), s
     G = np.zeros((6, 3 * m))
     for i in range(m):
         G[:3, 3 * i : 3 * i + 3] = np.eye(3)
         px, py, pz = p[i]
         G[3:, 3 * i : 3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
-    # sum n_i . f_i = 1
-    a = np.zeros(nv)
+    eq = np.zeros((7, nv))
+    eq[:6, : 3 * m] = G
     for i in range(m):
-        a[3 * i : 3 * i + 3] = n[i]
-    rows_A.append(a[None, :])
-    rows_b.append([1.0])
-    cones.append(clarabel.ZeroConeT(1))
-    # ||G f|| <= t  ->  s = b - A x in SOC: (t, G f)
-    A = np.zeros((7, nv))
-    A[0, -1] = -1.0
-    A[1:, : 3 * m] = -G
-    rows_A.append(A)
-    rows_b.append(np.zeros(7))
-    cones.append(clarabel.SecondOrderConeT(7))
-    for i in range(m):  # (mu n.f, (I - n n^T) f) in SOC, tangential part in a 2-D frame
+        eq[6, 3 * i : 3 * i + 3] = n[i]
+    rows_A, rows_b, cones = [eq], [np.r_[np.zeros(6), 1.0]], [clarabel.ZeroConeT(7)]
+    for i in range(m):  # s = b - A x in SOC: (sin(theta) n.f - s, cos(theta) t1.f, cos(theta) t2.f)
         t1 = np.cross(n[i], [1.0, 0, 0] if abs(n[i][0]) < 0.9 else [0, 1.0, 0])
         t1 /= np.linalg.norm(t1)
         t2 = np.cross(n[i], t1)
         A = np.zeros((3, nv))
-        A[0, 3 * i : 3 * i + 3] = -mu * n[i]
-        A[1, 3 * i : 3 * i + 3] = -t1
-        A[2, 3 * i : 3 * i + 3] = -t2
+        A[0, 3 * i : 3 * i + 3] = -np.sin(theta) * n[i]
+        A[0, -1] = 1.0
+        A[1, 3 * i : 3 * i + 3] = -np.cos(theta) * t1
+        A[2, 3 * i : 3 * i + 3] = -np.cos(theta) * t2
         rows_A.append(A)
         rows_b.append(np.zeros(3))
         cones.append(clarabel.SecondOrderConeT(3))
@@ -292,28 +289,32 @@ def _clarabel_residual(p, n, mu):
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-11
     c = np.zeros(nv)
-    c[-1] = 1.0
+    c[-1] = -1.0  # maximise s
     solver = clarabel.DefaultSolver(sparse.csc_matrix((nv, nv)), c, sparse.csc_matrix(np.vstack(rows_A)), np.concatenate(rows_b), cones, settings)
     sol = solver.solve()
     status = str(sol.status).split(".")[-1]
     if status in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
-        return np.inf
-    return float(sol.obj_val)
+        return -np.inf
+    return float(sol.x[-1])
 
 
-# clarabel reaches residuals ~1e-12 at feasible mu; just below a floor optimum (mu* = tan omega_k) the
-# residual grows only like 2e-3 (mu* - mu), so the threshold must be well below 1e-9.
-RES_TOL = 2e-10
+# clarabel solves these to ~1e-11 (at mu* it returns |s| <~ 1e-11); a relative change 1e-6 of theta
+# below mu* moves s by 4e-10 on the least favourable of the 500 grasps (one finger carries a tiny force,
+# so s has a small slope), and by ~1e-7 typically
+MARGIN_TOL = 5e-11
 
 
 def _conic_certificate(p, n, mu):
     c = p.mean(0)
     q = (p - c) / np.max(np.linalg.norm(p - c, axis=1))
     if mu is None:
-        return _clarabel_residual(q, n, 1e5) > RES_TOL
-    hi = _clarabel_residual(q, n, mu * (1 + 1e-7) + 1e-9) <= RES_TOL
-    below = mu * (1 - RTOL) - ATOL
-    lo = below <= 0 or _clarabel_residual(q, n, below) > RES_TOL
+        return _clarabel_margin(q, n, np.arctan(1e5)) < -MARGIN_TOL
+    # Tolerances are relative in the cone half-angle theta = atan(mu), the well-conditioned variable:
+    # near 90 degrees a relative change 1e-6 of theta is a relative change (1 + mu^2) theta / mu * 1e-6
+    # of mu, so a steep optimum (mu* ~ 200) is checked to ~3e-4 in mu, a moderate one to ~1e-6.
+    theta = np.arctan(mu)
+    hi = _clarabel_margin(q, n, theta * (1 + 1e-7) + 1e-9) >= -MARGIN_TOL
+    lo = theta * (1 - RTOL) <= ATOL or _clarabel_margin(q, n, theta * (1 - RTOL) - ATOL) < -MARGIN_TOL
     return hi and lo
 
 
@@ -339,7 +340,8 @@ def test_three_finger_spatial_matches_conic_program_and_paper_list_gap():
     # paper's section-7.1 list (pairs, contacts, roots of eq. 14) against it: never below, equal
     # whenever no finger sits at its floor c_i = tan(omega_i), larger on some floor optima.
     mism, floors, gaps = [], 0, 0
-    for p, n in spatial_grasps(41, 60):
+    # 500 seeded grasps, every fifth with one steep normal (the floor case the paper's list misses)
+    for p, n in spatial_grasps(41, 500):
         r = three_finger_spatial(p, n, rtol=1e-9)
         floor = bool(r.exists and r.detail["floor_contacts"])
         floors += floor
