@@ -128,14 +128,17 @@ def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | No
     )
 
 
-def _resolve(source: Any) -> tuple[Grasp, tuple]:
+def _resolve(source: Any, regions: Any = None) -> tuple[Grasp, tuple]:
+    """The grasp of ``source`` and its contact regions (``regions``, when given, replaces them)."""
     from .spec import GraspFile
 
     if isinstance(source, GraspFile):
-        return source.require_grasp("robustness"), contact_regions(source)
-    if isinstance(source, Grasp):
-        return source, contact_regions(source)
-    raise SpecError(f"source: must be a GraspFile or a Grasp, got {type(source).__name__}")
+        grasp = source.require_grasp("robustness")
+    elif isinstance(source, Grasp):
+        grasp = source
+    else:
+        raise SpecError(f"source: must be a GraspFile or a Grasp, got {type(source).__name__}")
+    return grasp, (contact_regions(source) if regions is None else tuple(regions))
 
 
 # ----------------------------------------------------------------------------- inner problem
@@ -447,9 +450,7 @@ def zeta_star(
     -------
     RobustnessResult
     """
-    grasp, regs = _resolve(source)
-    if regions is not None:
-        regs = tuple(regions)
+    grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
     rho = _check_rho(rho, rho_upper(regs))
     P = _problem(grasp, regs, kappa, rho)
@@ -600,9 +601,7 @@ def rho_s(
     -------
     RhoSResult
     """
-    grasp, regs = _resolve(source)
-    if regions is not None:
-        regs = tuple(regions)
+    grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
     if method not in ("direct", "bisection"):
         raise SpecError(f"method: must be 'direct' or 'bisection', got {method!r}")

@@ -308,6 +308,11 @@ class PlanePatch:
 # ----------------------------------------------------------------------------- Cylinder
 
 
+def _circle(x_axis: np.ndarray, y_axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Unit vectors ``cos(angle) x_axis + sin(angle) y_axis``, shape (..., 3)."""
+    return np.cos(angle)[..., None] * x_axis + np.sin(angle)[..., None] * y_axis
+
+
 @dataclass(frozen=True, eq=False)
 class Cylinder:
     r"""A circular cylinder of a solid rod: fingers touch its outside.
@@ -397,7 +402,7 @@ class Cylinder:
         return self.angle_range, self.axial_range
 
     def _radial(self, theta: np.ndarray) -> np.ndarray:
-        return np.cos(theta)[..., None] * self.x_axis + np.sin(theta)[..., None] * self.y_axis
+        return _circle(self.x_axis, self.y_axis, theta)
 
     def point(self, params: Any) -> np.ndarray:
         """:math:`c + sA + \\rho(\\cos\\theta X + \\sin\\theta Y)`, shape (..., 3)."""
@@ -582,7 +587,7 @@ class TorusSection:
         return self.minor_range, self.major_range
 
     def _u(self, psi: np.ndarray) -> np.ndarray:
-        return np.cos(psi)[..., None] * self.x_axis + np.sin(psi)[..., None] * self.y_axis
+        return _circle(self.x_axis, self.y_axis, psi)
 
     def point(self, params: Any) -> np.ndarray:
         """Shape (..., 3); see the class docstring."""
