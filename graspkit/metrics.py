@@ -20,11 +20,31 @@ r"""Quality measures users expect beside the papers' own: Ferrari-Canny epsilon 
     default, one over the median of the bounding box's max corner, depends on where the mesh sits in
     its frame).
 
+    *Computation* (exact; about 0.4 ms per 3-contact and 1.1 ms per 4-contact grasp with 8-edge
+    cones, ``bench/bench_epsilon.py``): the wrenches of the whole batch are built at once; grasps
+    whose origin a vectorised Gilbert iteration separates strictly from the hull skip the hull and
+    get minus the exact min-norm distance; the others get qhull without pre-merging (``Q0``),
+    accepted only if every wrench lies inside every facet within ``hull_tol``, else qhull with
+    scipy's default merging (see :func:`_hull_offsets`).  ``gws="Linf"`` hulls the Minkowski sum
+    of :math:`\prod_i (k_i + 1)` points (729 for three 8-edge contacts, ~55,000 facets) with merged
+    qhull directly: about 0.5 s per 3-contact and 7 s per 4-contact grasp.
+
     *Linearisation error*: the k-edge cone is inscribed in the exact cone, and contains the exact cone
     of friction :math:`\mu\cos(\pi/k)`; hence
     :math:`\epsilon_{exact}(\mu\cos(\pi/k)) \le \epsilon_k(\mu) \le \epsilon_{exact}(\mu)`
     (the wrench space is monotone in mu); for k = 8, :math:`\cos(\pi/8) = 0.924`: the linearised
     measure is that of a friction coefficient between 92.4 % and 100 % of mu.
+
+    *Soft contacts*: a soft-linear contact (eq. 8, :math:`\|f_t\|/\mu + |m_n|/\mu_s \le f_n`) adds
+    the two spin tips :math:`[n_i;\ \lambda_\tau((p_i - c)\times n_i \pm \mu_{s,i} n_i)]` to its k
+    edges: exact in the spin direction, the same k-edge error in the tangent plane.  A soft-elliptic
+    contact (eq. 9, :math:`\sqrt{\|f_t\|^2/\mu^2 + m_n^2/\mu_s^2} \le f_n`) is linearised by
+    ``k (2L - 1) + 2`` points of the ellipsoid :math:`f_n = 1` (rings of k points at L - 1 latitudes
+    each side of the equator, :math:`L = \max(2, \lceil k/4 \rceil)`, and the two spin tips; 26 for
+    k = 8, :func:`soft_elliptic_directions`).  The polytope is inscribed in the ellipsoid and contains
+    it scaled by :math:`c_k` (:func:`soft_elliptic_inradius`; :math:`c_8 = 0.863`), so
+    :math:`\epsilon_{exact}(c_k\mu, c_k\mu_s) \le \epsilon_k(\mu, \mu_s) \le \epsilon_{exact}(\mu, \mu_s)`.
+    The spin moment is a torque, multiplied by the torque scale like the others.
 
 :func:`mu_min` -- the least friction for force closure, continuous.
     With every friction coefficient (and torsional coefficient) multiplied by ``s``, force closure is
@@ -44,7 +64,6 @@ Y. Zheng and W.-H. Qian, IJRR 24(4), 2005, eq. (10) (friction reduction).
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -57,7 +76,10 @@ from .batch import MARGINAL_TOL, GraspBatch, _socp_margin, _socp_route, _triangl
 from .contacts import ContactModel, tangent_frame
 from .errors import SpecError
 
-__all__ = ["EpsilonResult", "epsilon", "edge_frame", "primitive_wrenches", "MuMinResult", "mu_min"]
+__all__ = [
+    "EpsilonResult", "epsilon", "HULL_TOL", "edge_frame", "primitive_wrenches", "soft_elliptic_directions",
+    "soft_elliptic_inradius", "MuMinResult", "mu_min",
+]
 
 
 # ----------------------------------------------------------------------------- epsilon
@@ -115,18 +137,6 @@ def edge_frame(normal: np.ndarray, toward: np.ndarray, *, tol: float = 1e-9) -> 
     return o, np.cross(normal, o)
 
 
-def _edges(normal: np.ndarray, mu: float, model: ContactModel, k: int, toward: np.ndarray) -> np.ndarray:
-    """Cone edges with unit normal component: (k, d) (planar: 2 edges; frictionless: the normal)."""
-    if model is ContactModel.FRICTIONLESS:
-        return normal[None, :]
-    if normal.shape[0] == 2:
-        t = np.array([-normal[1], normal[0]])
-        return np.stack([normal + mu * t, normal - mu * t])
-    o, t = edge_frame(normal, toward)
-    th = 2.0 * np.pi * np.arange(k) / k
-    return normal[None, :] + mu * (np.cos(th)[:, None] * o + np.sin(th)[:, None] * t)
-
-
 def primitive_wrenches(
     positions: np.ndarray,
     normals: np.ndarray,
@@ -139,25 +149,17 @@ def primitive_wrenches(
 ) -> list[np.ndarray]:
     """Per contact, the primitive wrenches of its linearised cone: list of (k_i, 6) or (k_i, 3).
 
-    Soft-linear contacts add the two spin tips ``[n; tau (r x n +- mu_spin n)]`` (exact: eq. 8 is a
-    polytope in the spin direction); soft-elliptic contacts are not linearised here.
+    One grasp; :func:`epsilon` builds the same wrenches for a whole batch at once.  Hard contacts:
+    the ``num_edges`` edges; soft-linear contacts add the two spin tips
+    ``[n; tau (r x n +- mu_spin n)]`` (exact: eq. 8 is a polytope in the spin direction);
+    soft-elliptic contacts: the images of :func:`soft_elliptic_directions` (inscribed in eq. 9's
+    ellipsoidal cone, error bound :func:`soft_elliptic_inradius`).  ``normals`` must be unit vectors.
     """
-    out = []
-    for p, n, mo, a, s in zip(positions, normals, models, mu, mu_spin):
-        r = p - center
-        f = _edges(n, a, mo, num_edges, -r)
-        if p.shape[0] == 3:
-            tq = torque_scale * np.cross(r, f)
-            w = np.hstack([f, tq])
-            if mo is ContactModel.SOFT_LINEAR:
-                base = np.r_[n, torque_scale * np.cross(r, n)]
-                spin = np.r_[np.zeros(3), torque_scale * s * n]
-                w = np.vstack([w, base + spin, base - spin])
-        else:
-            tq = torque_scale * (r[0] * f[:, 1] - r[1] * f[:, 0])
-            w = np.column_stack([f, tq])
-        out.append(w)
-    return out
+    one = GraspBatch(np.asarray(positions, dtype=float)[None], np.asarray(normals, dtype=float)[None],
+                     tuple(ContactModel(mo) for mo in models), np.asarray(mu, dtype=float)[None],
+                     np.asarray(mu_spin, dtype=float)[None])
+    blocks = _batched_wrenches(one, int(num_edges), np.asarray(center, dtype=float)[None], np.array([float(torque_scale)]))
+    return [w[0] for w in blocks]
 
 
 def _min_norm_point(W: np.ndarray) -> float:
@@ -189,30 +191,195 @@ def _min_norm_point(W: np.ndarray) -> float:
     return float(np.linalg.norm(W.T @ best))
 
 
-def _signed_epsilon(W: np.ndarray, boundary_tol: float) -> tuple[float, bool]:
-    d = W.shape[1]
-    centred = W - W.mean(axis=0)
-    sv = np.linalg.svd(centred, compute_uv=False)
-    if sv.size < d or sv[d - 1] <= 1e-12 * max(sv[0], 1e-300):
-        return -_min_norm_point(W), True
+def soft_elliptic_directions(num_edges: int) -> np.ndarray:
+    r"""Unit-sphere points ``(x, y, z)`` whose images span the linearised soft-elliptic cone: (K, 3).
+
+    ``L = max(2, ceil(k / 4))`` rings at latitudes :math:`\varphi_l = l\pi/(2L)`,
+    :math:`|l| < L`, of ``k`` points each at longitudes :math:`2\pi j/k` (the equator is the hard
+    cone's edge set), plus the two poles (the soft-linear spin tips): ``k (2L - 1) + 2`` points;
+    26 for k = 8.  Contact ``i`` maps them to the wrenches
+    :math:`[f;\ \lambda_\tau((p_i - c)\times f + \mu_{s,i} z\, n_i)]` with
+    :math:`f = n_i + \mu_i (x o_i + y t_i)`, points of the cone's unit-normal-force section
+    :math:`\|f_t\|^2/\mu^2 + m_n^2/\mu_s^2 \le 1` (eq. 9).
+    """
+    k = int(num_edges)
+    L = max(2, -(-k // 4))
+    lon = 2.0 * np.pi * np.arange(k) / k
+    rows = []
+    for l in range(-(L - 1), L):
+        lat = l * np.pi / (2 * L)
+        rows.append(np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.full(k, np.sin(lat))]))
+    rows.append(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
+    return np.vstack(rows)
+
+
+_INRADIUS: dict[int, float] = {}
+
+
+def soft_elliptic_inradius(num_edges: int) -> float:
+    r"""Inradius :math:`c_k` of the hull of :func:`soft_elliptic_directions` (inside the unit sphere).
+
+    The linearised soft-elliptic cone lies inside the exact one (its points are on the ellipsoid) and
+    contains the exact cone with ``mu`` and ``mu_spin`` both multiplied by :math:`c_k` (a linear map
+    takes the sphere to the ellipsoid and the inscribed ball of radius :math:`c_k` to the ellipsoid
+    scaled by :math:`c_k`).  :math:`c_8 = 0.8629`, :math:`c_{12} = 0.9351`, :math:`c_{16} = 0.9626`
+    (computed by qhull; cached).
+    """
+    k = int(num_edges)
+    if k not in _INRADIUS:
+        _INRADIUS[k] = float(-ConvexHull(soft_elliptic_directions(k)).equations[:, -1].max())
+    return _INRADIUS[k]
+
+
+def _rows(model: ContactModel, k: int, d: int) -> int:
+    """Number of primitive wrenches of one contact (see :func:`primitive_wrenches`)."""
+    if model is ContactModel.FRICTIONLESS:
+        return 1
+    if d == 2:
+        return 2
+    return {ContactModel.HARD: k, ContactModel.SOFT_LINEAR: k + 2}.get(model, k * (2 * max(2, -(-k // 4)) - 1) + 2)
+
+
+def _batched_wrenches(
+    batch: GraspBatch, k: int, cen: np.ndarray, ts: np.ndarray, *, tol: float = 1e-9
+) -> list[np.ndarray]:
+    """:func:`primitive_wrenches` for every grasp at once: per contact an array (N, k_i, D)."""
+    P, Nrm = batch.positions, batch.normals
+    n, m, d = P.shape
+    th = 2.0 * np.pi * np.arange(k) / k
+    cos_t, sin_t = np.cos(th), np.sin(th)
+    out = []
+    for i, mo in enumerate(batch.models):
+        p, nv, a = P[:, i], Nrm[:, i], batch.mu[:, i]
+        r = p - cen  # (N, d)
+        if mo is ContactModel.FRICTIONLESS:
+            f = nv[:, None, :]
+        elif d == 2:
+            t = np.stack([-nv[:, 1], nv[:, 0]], axis=1)
+            f = np.stack([nv + a[:, None] * t, nv - a[:, None] * t], axis=1)
+        else:
+            toward = -r
+            v = toward - np.sum(toward * nv, axis=1, keepdims=True) * nv
+            vn = np.linalg.norm(v, axis=1)
+            fixed = vn <= tol * np.maximum(np.linalg.norm(toward, axis=1), 1e-300)
+            o = v / np.where(fixed, 1.0, vn)[:, None]
+            for j in np.flatnonzero(fixed):  # contact at the centre's projection: the fixed frame
+                o[j] = tangent_frame(nv[j])[:, 1]
+            t = np.cross(nv, o)
+            tang = cos_t[None, :, None] * o[:, None, :] + sin_t[None, :, None] * t[:, None, :]
+            f = nv[:, None, :] + a[:, None, None] * tang
+        if mo is ContactModel.SOFT_ELLIPTIC:
+            q = soft_elliptic_directions(k)
+            tang = q[None, :, 0, None] * o[:, None, :] + q[None, :, 1, None] * t[:, None, :]
+            f = nv[:, None, :] + a[:, None, None] * tang
+            spin = (batch.mu_spin[:, i, None, None] * q[None, :, 2, None]) * nv[:, None, :]
+            w = np.concatenate([f, ts[:, None, None] * (np.cross(r[:, None, :], f) + spin)], axis=2)
+        elif d == 3:
+            w = np.concatenate([f, ts[:, None, None] * np.cross(r[:, None, :], f)], axis=2)
+            if mo is ContactModel.SOFT_LINEAR:
+                base = np.concatenate([nv, ts[:, None] * np.cross(r, nv)], axis=1)
+                spin = np.concatenate([np.zeros_like(nv), (ts * batch.mu_spin[:, i])[:, None] * nv], axis=1)
+                w = np.concatenate([w, (base + spin)[:, None], (base - spin)[:, None]], axis=1)
+        else:
+            tq = ts[:, None] * (r[:, None, 0] * f[:, :, 1] - r[:, None, 1] * f[:, :, 0])
+            w = np.concatenate([f, tq[:, :, None]], axis=2)
+        out.append(w)
+    return out
+
+
+_CHUNK_WRENCHES = 200_000  # wrenches built at once by epsilon (about 10 MB for 6-D wrenches)
+
+#: Default tolerance of the check of qhull's unmerged ("Q0") hull: every wrench within this distance
+#: (times max(1, largest |coordinate|)) of the inner side of every facet, else the hull is recomputed
+#: with qhull's default merging.
+HULL_TOL = 1e-11
+
+
+def _hull_offsets(W: np.ndarray, hull_tol: float, fast: bool = True) -> np.ndarray:
+    """Offsets ``b`` of the facets ``a.x + b <= 0`` (``|a| = 1``) of conv(rows of W).
+
+    Fast route: qhull without pre-merging (``Q0``; scipy adds ``Qt``), several times faster than
+    its default merging (``Qx``) on these inputs, whose cone edges are coplanar per contact.  Its
+    output is accepted only when every point lies on the inner side of every facet within
+    ``hull_tol`` (then each facet is a supporting hyperplane and the closed surface qhull built is
+    the boundary, so the nearest facet is the same as with merging, to rounding); otherwise, or if
+    qhull raises, the hull is recomputed with scipy's default options.  Raises QhullError when both fail.
+    ``fast=False`` goes straight to the default options (L-infinity Minkowski sums: so degenerate
+    that the unmerged hull fails on nearly every grasp, after ~15 % of the merged hull's time).
+    """
+    if not fast:
+        return ConvexHull(W).equations[:, -1]
     try:
-        hull = ConvexHull(W)
+        eq = ConvexHull(W, qhull_options="Q0").equations
+        viol = float(((eq[:, :-1] @ W.T).max(axis=1) + eq[:, -1]).max())
+        if viol <= hull_tol * max(1.0, float(np.abs(W).max())):
+            return eq[:, -1]
+    except QhullError:
+        pass
+    return ConvexHull(W).equations[:, -1]
+
+
+def _signed_epsilon(W: np.ndarray, boundary_tol: float, flat: bool, hull_tol: float = HULL_TOL,
+                    outside: bool = False, fast: bool = True) -> tuple[float, bool]:
+    """Signed epsilon of conv(rows of W) and whether it is flat (``flat``: rank known to be deficient;
+    ``outside``: the origin is known to be outside, so no hull is needed)."""
+    if flat or outside:
+        return -_min_norm_point(W), flat
+    try:
+        b = _hull_offsets(W, hull_tol, fast)  # a.x + b <= 0 inside, |a| = 1
     except QhullError:
         return -_min_norm_point(W), True
-    b = hull.equations[:, -1]  # a.x + b <= 0 inside, |a| = 1
     worst = float(b.max())
-    if worst < -boundary_tol:
-        return float(-worst), False
-    if worst <= boundary_tol:
+    if worst <= boundary_tol:  # inside (distance to the nearest facet plane) or on the boundary
         return float(-worst), False
     return -_min_norm_point(W), False
 
 
-def _linf_points(blocks: list[np.ndarray]) -> np.ndarray:
-    sets = [np.vstack([np.zeros((1, b.shape[1])), b]) for b in blocks]
+def _separated(W: np.ndarray, iterations: int = 40, rtol: float = 1e-9) -> np.ndarray:
+    """Per grasp, a certificate that the origin lies outside conv(rows of W): W (N, P, D) -> (N,) bool.
+
+    Gilbert's algorithm (Frank-Wolfe with exact line search towards the hull's min-norm point) run
+    on the whole batch; grasp ``k`` is certified when an iterate ``x`` has
+    ``w . x > rtol |x| max|w|`` for every wrench ``w`` (a strictly separating hyperplane, with a
+    margin far above rounding, so a grasp with the origin on the boundary is never certified).
+    Uncertified grasps are not claimed inside: they go on to the hull.  This only saves the hull of
+    grasps that are clearly not force-closure; their epsilon is still the exact distance.
+    """
+    n = W.shape[0]
+    x = W.mean(axis=1)
+    done = np.zeros(n, dtype=bool)
+    wmax = np.abs(W).max(axis=(1, 2))
+
+    def clear(dmin: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return dmin > rtol * np.linalg.norm(x, axis=1) * wmax
+
+    for _ in range(iterations):
+        dots = np.einsum("npd,nd->np", W, x)
+        j = dots.argmin(axis=1)
+        done |= clear(dots[np.arange(n), j], x)
+        s = W[np.arange(n), j]
+        step = x - s
+        den = np.einsum("nd,nd->n", step, step)
+        gam = np.clip(np.einsum("nd,nd->n", x, step) / np.where(den > 0, den, 1.0), 0.0, 1.0)
+        x = x - gam[:, None] * step
+    return done | clear(np.einsum("npd,nd->np", W, x).min(axis=1), x)
+
+
+def _is_flat(W: np.ndarray) -> np.ndarray:
+    """Rank of the centred points below the dimension, per grasp: W (N, P, D) -> (N,) bool."""
+    D = W.shape[2]
+    if W.shape[1] <= D:
+        return np.ones(W.shape[0], dtype=bool)
+    sv = np.linalg.svd(W - W.mean(axis=1, keepdims=True), compute_uv=False)
+    return sv[:, D - 1] <= 1e-12 * np.maximum(sv[:, 0], 1e-300)
+
+
+def _linf_points_batched(blocks: list[np.ndarray]) -> np.ndarray:
+    """Minkowski sum of conv({0} U block_i) point sets for every grasp: (N, prod(k_i + 1), D)."""
+    sets = [np.concatenate([np.zeros_like(b[:, :1]), b], axis=1) for b in blocks]
     pts = sets[0]
     for s in sets[1:]:
-        pts = (pts[:, None, :] + s[None, :, :]).reshape(-1, pts.shape[1])
+        pts = (pts[:, :, None, :] + s[:, None, :, :]).reshape(pts.shape[0], -1, pts.shape[2])
     return pts
 
 
@@ -228,13 +395,15 @@ def epsilon(
     torque_scale: float | None = None,
     center: Any = None,
     boundary_tol: float = 1e-12,
+    hull_tol: float = HULL_TOL,
 ) -> EpsilonResult:
     r"""Signed Ferrari-Canny epsilon of one grasp ``(m, d)`` or ``N`` grasps ``(N, m, d)``.
 
     Parameters
     ----------
     positions, normals, models, mu, mu_spin
-        As :func:`graspkit.batch.as_batch` (models: frictionless, hard, soft_linear).
+        As :func:`graspkit.batch.as_batch` (models: frictionless, hard, soft_linear, soft_elliptic;
+        see the module docstring for the linearisation of each).
     num_edges : int, default 8
         Edges ``k >= 3`` of every spatial friction cone (planar cones are exact, 2 edges).
     gws : {"L1", "Linf"}
@@ -246,14 +415,18 @@ def epsilon(
     boundary_tol : float
         The origin is on the boundary when its distance to the nearest facet plane is below this
         (absolute, in the scaled wrench space, which is dimensionless with the default scale).
+    hull_tol : float, default :data:`HULL_TOL` (1e-11)
+        Acceptance test of the fast hull (qhull without pre-merging): every wrench must lie within
+        ``hull_tol * max(1, max |w|)`` of the inner side of every facet, otherwise the hull is
+        recomputed with qhull's default merging.  Either way the result is that of a direct qhull
+        computation on the same wrenches (checked to 1e-9 in the tests).
 
     Returns
     -------
     EpsilonResult
     """
     batch = as_batch(positions, normals, models, mu, mu_spin)
-    if any(mo is ContactModel.SOFT_ELLIPTIC for mo in batch.models):
-        raise SpecError("models: epsilon does not linearise soft_elliptic contacts, got 'soft_elliptic'")
+    hull_tol = check_positive(hull_tol, "hull_tol")
     if isinstance(num_edges, bool) or not isinstance(num_edges, (int, np.integer)) or num_edges < 3:
         raise SpecError(f"num_edges: must be an integer >= 3, got {num_edges!r}")
     if gws not in ("L1", "Linf"):
@@ -277,11 +450,19 @@ def epsilon(
         ts = np.full(n, check_positive(torque_scale, "torque_scale"))
     eps = np.empty(n)
     deg = np.zeros(n, dtype=bool)
-    for k in range(n):
-        blocks = primitive_wrenches(batch.positions[k], batch.normals[k], batch.models, batch.mu[k],
-                                    batch.mu_spin[k], int(num_edges), cen[k], float(ts[k]))
-        W = np.vstack(blocks) if gws == "L1" else _linf_points(blocks)
-        eps[k], deg[k] = _signed_epsilon(W, boundary_tol)
+    # wrench sets of a chunk of grasps at a time (bounded memory: _CHUNK_WRENCHES wrenches per chunk)
+    rows = [_rows(mo, int(num_edges), d) for mo in batch.models]
+    per = sum(rows) if gws == "L1" else int(np.prod([r + 1 for r in rows]))
+    step = max(1, _CHUNK_WRENCHES // per)
+    for s0 in range(0, n, step):
+        idx = np.arange(s0, min(n, s0 + step))
+        blocks = _batched_wrenches(batch.subset(idx), int(num_edges), cen[idx], ts[idx])
+        W_all = np.concatenate(blocks, axis=1) if gws == "L1" else _linf_points_batched(blocks)
+        flat = _is_flat(W_all)
+        outside = _separated(W_all)
+        for j, k in enumerate(idx):
+            eps[k], deg[k] = _signed_epsilon(W_all[j], boundary_tol, bool(flat[j]), hull_tol, bool(outside[j]),
+                                             fast=gws == "L1")
     return EpsilonResult(eps, deg, ts, np.array(cen), gws, int(num_edges))
 
 

@@ -5,7 +5,7 @@ A grasp file names an optional object and a list of contacts::
     units: mm                    # optional, informative string
     name: wedge                  # optional string
     description: ...             # optional string
-    object:                      # optional; exactly one of polygon | polyhedron | surfaces
+    object:                      # optional; exactly one of polygon | polyhedron | surfaces | mesh
       polyhedron:
         vertices: [[x, y, z], ...]
         faces: [[0, 1, 2, 3], ...]          # 0-based vertex indices, counter-clockwise from outside
@@ -34,6 +34,16 @@ The objects are
     ``{type: torus, center, axis, major_radius, minor_radius, major_range: [lo, hi],
     minor_range: [lo, hi] (optional, default [-pi, pi]), x_axis, y_axis (optional)}`` with parameters
     ``(minor_angle, major_angle)``.  See :mod:`graspkit.geometry` for the parametrisations.
+``mesh: {path: box.stl, scale: 0.001}``
+    A closed triangle mesh read from an STL, OBJ or PLY file (:func:`graspkit.geometry.mesh.load_mesh`;
+    needs the ``mesh`` extra, trimesh).  ``path`` is relative to the grasp file's directory (for
+    :func:`parse_grasp`, to its ``base_dir``, default the current directory) or absolute; the optional
+    ``scale`` (> 0, default 1) multiplies the file's vertex coordinates (about the mesh file's origin),
+    e.g. 0.001 for a mesh in mm and contacts in m.  The mesh must be watertight (every edge shared by
+    two consistently oriented faces) with a non-zero volume, so that *inward* is defined; faces of zero
+    area are dropped, and an inside-out mesh is reoriented.  Contacts give a ``position`` (no ``on:``);
+    it lies on face ``index`` of :attr:`TriangleMesh.faces <graspkit.geometry.mesh.TriangleMesh>`.
+    :meth:`GraspFile.to_dict` writes the resolved absolute path.
 
 A contact gives exactly one of
 
@@ -62,9 +72,13 @@ Conventions
   normal chooses among them; without one the first (lowest index) wins.
 * A position must lie within ``position_rtol`` times the object's size of its surface (default
   :data:`POSITION_RTOL` = 1e-6; the size is the bounding-box diagonal of the vertices of a polygon,
-  polyhedron or plane patch, ``hypot(axial length, 2 radius)`` for a cylinder, ``2 (R + r)`` for a
-  torus, and the largest of these for a list of surfaces), so positions written to about six
-  significant digits are accepted whatever the unit.
+  polyhedron, plane patch or (scaled) mesh, ``hypot(axial length, 2 radius)`` for a cylinder,
+  ``2 (R + r)`` for a torus, and the largest of these for a list of surfaces), so positions written to
+  about six significant digits are accepted whatever the unit.  On a mesh the faces within the
+  tolerance are found by closest-point queries (:meth:`TriangleMesh.faces_near
+  <graspkit.geometry.mesh.TriangleMesh.faces_near>`); a position farther than the tolerance from every
+  face is an error that says how far it is and where the nearest surface point is.  As on every
+  object, the position itself is used as written.
 * YAML is read with YAML 1.2 scalars: ``on``, ``off``, ``yes`` and ``no`` are strings (so the key
   ``on:`` needs no quotes) and ``1e-3`` is a number.  Duplicate keys are an error in YAML and JSON.
 
@@ -98,7 +112,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .contacts import MODEL_NAMES, ContactModel, make_contact
-from .errors import GraspkitError, MissingExtraError, SpecError
+from .errors import DegenerateGeometryError, GraspkitError, MissingExtraError, SpecError
 from .grasp import Grasp
 
 __all__ = [
@@ -117,7 +131,12 @@ POSITION_RTOL = 1e-6
 NORMAL_TOL = 1e-4
 
 TOP_KEYS = ("units", "name", "description", "object", "contacts")
-OBJECT_KINDS = ("polygon", "polyhedron", "surfaces")
+OBJECT_KINDS = ("polygon", "polyhedron", "surfaces", "mesh")
+MESH_KEYS = ("path", "scale")
+MESH_SUFFIXES = (".stl", ".obj", ".ply")
+#: A watertight mesh whose volume is below this times the cube of its bounding-box diagonal is flat:
+#: its inward normals are not defined.
+MESH_VOLUME_RTOL = 1e-9
 CONTACT_KEYS = ("model", "position", "normal", "mu", "mu_spin", "on")
 SURFACE_KEYS = {
     "plane": ("type", "vertices"),
@@ -146,10 +165,12 @@ class ContactLocation:
     Attributes
     ----------
     kind : str
-        ``"edge"`` (polygon), ``"face"`` (polyhedron) or ``"surface"`` (list of surfaces).
+        ``"edge"`` (polygon), ``"face"`` (polyhedron or mesh) or ``"surface"`` (list of surfaces).
     index : int
         0-based index in the geometry object's own numbering: the edge of the (counter-clockwise)
-        :class:`~graspkit.geometry.Polygon`, the face of the polyhedron, the surface in the list.
+        :class:`~graspkit.geometry.Polygon`, the face of the polyhedron or of the
+        :class:`~graspkit.geometry.mesh.TriangleMesh` (after its zero-area faces are dropped), the
+        surface in the list.
         (Grasp files number polygon edges from 1; ``index`` is that number minus one unless the
         polygon was given clockwise.)
     params : tuple of float
@@ -173,7 +194,7 @@ class GraspFile:
     ----------
     units : str or None
         The file's length unit (informative).
-    object : Polygon, Polyhedron, tuple of surfaces, or None
+    object : Polygon, Polyhedron, tuple of surfaces, TriangleMesh, or None
     grasp : Grasp or None
         The contacts, or None when the file has none (valid, e.g. a polygon for finger-position
         regions).
@@ -197,7 +218,7 @@ class GraspFile:
 
     @property
     def object_kind(self) -> str | None:
-        """``"polygon"``, ``"polyhedron"``, ``"surfaces"`` or None."""
+        """``"polygon"``, ``"polyhedron"``, ``"surfaces"``, ``"mesh"`` or None."""
         return None if self.object_spec is None else next(iter(self.object_spec))
 
     @property
@@ -222,6 +243,10 @@ class GraspFile:
                 obj = f"polygon ({len(spec['vertices'])} vertices)"
             elif kind == "polyhedron":
                 obj = f"polyhedron ({len(spec['vertices'])} vertices, {len(spec['faces'])} faces)"
+            elif kind == "mesh":
+                mesh = self.object
+                scale = f", scale {spec['scale']:g}" if "scale" in spec else ""
+                obj = f"mesh {Path(spec['path']).name} ({len(mesh.vertices)} vertices, {len(mesh.faces)} faces{scale})"
             else:
                 types = ", ".join(s["type"] for s in spec)
                 obj = f"{len(spec)} surfaces ({types})"
@@ -280,7 +305,8 @@ def load_grasp_file(path: str | Path, *, position_rtol: float = POSITION_RTOL, n
         Malformed file or invalid content; the message starts with the file name, then the field
         path (or the line and column of a syntax error).
     MissingExtraError
-        A YAML file without PyYAML installed (``pip install graspkit[yaml]``).
+        A YAML file without PyYAML installed (``pip install graspkit[yaml]``), or a mesh object
+        without trimesh (``pip install graspkit[mesh]``).
     OSError
         The file cannot be read (missing, a directory, no permission).
     """
@@ -295,8 +321,9 @@ def load_grasp_file(path: str | Path, *, position_rtol: float = POSITION_RTOL, n
         raise SpecError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     data = _load_yaml(text, str(p)) if kind == "yaml" else _load_json(text, str(p))
     try:
-        return parse_grasp(data, source=str(p), position_rtol=position_rtol, normal_tol=normal_tol)
-    except GraspkitError as exc:
+        return parse_grasp(data, source=str(p), position_rtol=position_rtol, normal_tol=normal_tol,
+                           base_dir=p.parent)
+    except (GraspkitError, MissingExtraError) as exc:
         raise type(exc)(f"{p}: {exc}") from exc
 
 
@@ -542,7 +569,60 @@ def _bbox_diag(points: Any) -> float:
     return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
 
-def _parse_object(value: Any) -> _Object:
+def _parse_mesh(body: Any, base_dir: Path) -> _Object:
+    """``object.mesh: {path, scale}``: read, scale and check the mesh (trimesh, the ``mesh`` extra)."""
+    path = "object.mesh"
+    _mapping(body, path, MESH_KEYS, ("path",))
+    raw = body["path"]
+    if not isinstance(raw, str) or not raw.strip():
+        _fail(f"{path}.path", "must be a non-empty string (a mesh file, relative to the grasp file)", raw)
+    scale = _positive(body["scale"], f"{path}.scale") if "scale" in body else None
+    file = Path(raw)
+    if not file.is_absolute():
+        file = base_dir / file
+    file = file.resolve()  # absolute, also for a missing file (named so in the message)
+    if file.suffix.lower() not in MESH_SUFFIXES:
+        _fail(f"{path}.path", f"must name an .stl, .obj or .ply file, not {file.suffix or 'no extension'!r}", raw)
+    if not file.exists():
+        _fail(f"{path}.path", f"no such file {str(file)!r}", raw)
+    if not file.is_file():
+        _fail(f"{path}.path", f"not a file: {str(file)!r}", raw)
+    from .geometry import mesh as meshmod
+
+    try:
+        mesh = meshmod.load_mesh(file)
+    except MissingExtraError:
+        raise MissingExtraError(
+            f"{path}: a mesh object needs trimesh: install graspkit[mesh] (pip install 'graspkit[mesh]')"
+        ) from None
+    except GraspkitError as exc:
+        why = str(exc)
+        why = why[len(str(file)) + 2:] if why.startswith(f"{file}: ") else why
+        raise type(exc)(f"{path}.path: {why}, got {_show(raw)}") from None
+    except OSError as exc:
+        _fail(f"{path}.path", f"cannot read the file: {exc.strerror or exc}", raw)
+    if scale is not None:
+        mesh = meshmod.TriangleMesh.from_arrays(scale * mesh.vertices, mesh.faces, source=mesh.source)
+    if not mesh.watertight:
+        edges = np.sort(np.concatenate([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]], mesh.faces[:, [2, 0]]]), axis=1)
+        _, counts = np.unique(edges, axis=0, return_counts=True)
+        bad = int(np.sum(counts != 2))
+        what = f"{bad} open or non-manifold edges" if bad else "inconsistently oriented faces"
+        raise DegenerateGeometryError(
+            f"{path}.path: the mesh is not watertight ({what}), so inward normals are undefined, got {_show(raw)}")
+    size = mesh.size
+    vol = mesh.volume
+    if not vol > MESH_VOLUME_RTOL * size**3:
+        raise DegenerateGeometryError(
+            f"{path}.path: the mesh encloses no volume ({vol:.3g} for a bounding-box diagonal of {size:.3g}), "
+            f"so inward normals are undefined, got {_show(raw)}")
+    spec: dict[str, Any] = {"path": str(file)}
+    if scale is not None:
+        spec["scale"] = scale
+    return _Object("mesh", mesh, {"mesh": spec}, 3, size)
+
+
+def _parse_object(value: Any, base_dir: Path = Path(".")) -> _Object:
     from . import geometry  # the geometry layer (numpy/scipy only)
 
     path = "object"
@@ -557,6 +637,8 @@ def _parse_object(value: Any) -> _Object:
     kind = given[0]
     body = value[kind]
     path = f"object.{kind}"
+    if kind == "mesh":
+        return _parse_mesh(body, base_dir)
 
     if kind == "polygon":
         _mapping(body, path, ("vertices",), ("vertices",))
@@ -701,6 +783,20 @@ def _locate_polyhedron(obj: _Object, p: np.ndarray, tol: float, path: str, raw: 
     return [_Candidate(ContactLocation("face", int(f), ()), p, normals[int(f)], f"face {int(f)}") for f in faces]
 
 
+def _locate_mesh(obj: _Object, p: np.ndarray, tol: float, path: str, raw: Any) -> list[_Candidate]:
+    """Every mesh face within ``tol`` of the point (in face order), each with the closest point on it."""
+    mesh = obj.geometry
+    faces, _ = mesh.faces_near(p, tol)
+    if faces.size == 0:
+        snap = mesh.snap(p)
+        _fail(f"{path}.position",
+              f"off the mesh surface by {float(snap.distances):.6g} (nearest point {_fmt_vec(snap.positions)} on face "
+              f"{int(snap.faces)}; tolerance {tol:.3g})", raw)
+    # the position is used as written (within the tolerance of the surface), as on a polyhedron
+    return [_Candidate(ContactLocation("face", int(f), ()), p, np.asarray(mesh.normals[int(f)], dtype=float),
+                       f"mesh face {int(f)}") for f in faces]
+
+
 def _locate_surfaces(obj: _Object, p: np.ndarray, tol: float, path: str, raw: Any) -> list[_Candidate]:
     """Every surface the point lies on, in list order."""
     cands = []
@@ -727,8 +823,8 @@ def _contact_on(obj: _Object | None, on: Any, path: str, tol: float) -> _Candida
     opath = f"{path}.on"
     if obj is None:
         _fail(opath, "needs an object (polygon edges or surfaces); without one give position and normal")
-    if obj.kind == "polyhedron":
-        _fail(opath, "not available on a polyhedron: give the contact's position")
+    if obj.kind in ("polyhedron", "mesh"):
+        _fail(opath, f"not available on a {obj.kind}: give the contact's position")
     if obj.kind == "polygon":
         _mapping(on, opath, ("edge", "distance"), ("edge", "distance"))
         poly = obj.geometry
@@ -829,7 +925,8 @@ def _parse_contact(
             if normal is not None:
                 _choose([cand], normal, path, normal_tol)
         else:
-            locate = {"polygon": _locate_polygon, "polyhedron": _locate_polyhedron, "surfaces": _locate_surfaces}[obj.kind]
+            locate = {"polygon": _locate_polygon, "polyhedron": _locate_polyhedron, "surfaces": _locate_surfaces,
+                      "mesh": _locate_mesh}[obj.kind]
             cand = _choose(locate(obj, position, position_tol, path, item["position"]), normal, path, normal_tol)
         position, normal, location = cand.point + 0.0, cand.normal + 0.0, cand.location  # + 0.0: no -0.0
 
@@ -848,6 +945,7 @@ def parse_grasp(
     *,
     position_rtol: float = POSITION_RTOL,
     normal_tol: float = NORMAL_TOL,
+    base_dir: str | Path | None = None,
 ) -> GraspFile:
     """Validate a grasp-file document (already parsed from YAML or JSON) and build its grasp.
 
@@ -862,6 +960,9 @@ def parse_grasp(
         How far a position may be from the object's surface, relative to the object's size.
     normal_tol : float, default :data:`NORMAL_TOL` (1e-4 rad)
         Largest angle between a normal given in the file and the surface's inward normal.
+    base_dir : str or Path, optional
+        Directory a relative ``object.mesh.path`` is read from (default: the current directory;
+        :func:`load_grasp_file` passes the grasp file's directory).
 
     Returns
     -------
@@ -871,6 +972,8 @@ def parse_grasp(
     ------
     SpecError, DegenerateGeometryError
         With a one-line message ``path: problem, got value``.
+    MissingExtraError
+        A mesh object without trimesh installed.
 
     Examples
     --------
@@ -886,7 +989,8 @@ def parse_grasp(
         _fail("top level", f"must be a mapping with keys {', '.join(TOP_KEYS)}", data)
     _mapping(data, "", TOP_KEYS)
     meta = {k: (_string(data[k], k) if k in data else None) for k in ("units", "name", "description")}
-    obj = _parse_object(data["object"]) if "object" in data else None
+    base = Path(base_dir) if base_dir is not None else Path(".")
+    obj = _parse_object(data["object"], base) if "object" in data else None
     contacts_raw = data.get("contacts")
     contacts = []
     locations: list[ContactLocation | None] = []

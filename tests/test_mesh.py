@@ -124,3 +124,15 @@ def test_shipped_example_meshes():
     ico = load_mesh(root / "icosphere.stl")
     assert ico.watertight and len(ico.faces) == 320
     np.testing.assert_allclose(np.linalg.norm(ico.vertices, axis=1), 1.0, atol=1e-6)
+
+
+def test_faces_near_and_volume(box_mesh):
+    assert box_mesh.volume == pytest.approx(8 * HALF.prod(), rel=1e-12)
+    faces, dist = box_mesh.faces_near([1.0, 0.1, 0.0], 1e-9)  # inside the face x = 1 (one or two triangles)
+    assert faces.size >= 1 and np.all(dist <= 1e-9)
+    assert np.all(box_mesh.normals[faces] == [-1.0, 0, 0])
+    faces, _ = box_mesh.faces_near(HALF * [1, 1, 0.5], 1e-9)  # on the edge x = 1, y = 0.6
+    assert {tuple(n) for n in box_mesh.normals[faces]} == {(-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)}
+    assert np.all(np.diff(faces) > 0)
+    faces, _ = box_mesh.faces_near([1.1, 0.0, 0.0], 0.05)
+    assert faces.size == 0

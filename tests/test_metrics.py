@@ -164,8 +164,8 @@ def test_epsilon_bad_input():
         epsilon(p, n, "hard", 0.5, num_edges=2)
     with pytest.raises(SpecError, match="gws: must be 'L1' or 'Linf'"):
         epsilon(p, n, "hard", 0.5, gws="L2")
-    with pytest.raises(SpecError, match="soft_elliptic"):
-        epsilon(p, n, "soft_elliptic", 0.5, 0.1)
+    with pytest.raises(SpecError, match="hull_tol: must be > 0"):
+        epsilon(p, n, "hard", 0.5, hull_tol=0.0)
 
 
 # ----------------------------------------------------------------------------- mu_min
@@ -268,3 +268,197 @@ def test_mu_min_certified_route_soft_linear():
     for s, want in ((lo / 1.01, False), (hi * 1.01, True)):
         g = Grasp.from_arrays(p[0], n[0], "soft_linear", mu=s, mu_spin=0.1 * s)
         assert reference_force_closure(g).force_closure is want
+
+
+# ----------------------------------------------------------------------------- epsilon: fast routes
+
+
+def box_grasps(seed, n, m):
+    """Contacts on the faces of a 1.0 x 0.6 x 0.4 box (parallel and coplanar normals: degenerate and
+    marginal wrench sets are common)."""
+    half = np.array([0.5, 0.3, 0.2])
+    rng = np.random.default_rng(seed)
+    P = rng.uniform(-1, 1, (n, m, 3)) * half
+    ax = rng.integers(0, 3, (n, m))
+    sg = rng.choice([-1.0, 1.0], (n, m))
+    N = np.zeros((n, m, 3))
+    for i in range(n):
+        for j in range(m):
+            P[i, j, ax[i, j]] = sg[i, j] * half[ax[i, j]]
+            N[i, j, ax[i, j]] = -sg[i, j]
+    return P, N
+
+
+@pytest.mark.parametrize("m", [3, 4])
+def test_epsilon_fast_routes_equal_direct_default_qhull_on_box_grasps(m):
+    # the unmerged-hull and separation shortcuts against scipy's default ConvexHull on the same
+    # wrenches, on box grasps (coplanar contacts, flat sets, origin on the boundary)
+    from scipy.spatial import QhullError
+
+    P, N = box_grasps(20 + m, 150, m)
+    res = epsilon(P, N, "hard", 0.5, num_edges=8)
+    seen = {"inside": 0, "boundary": 0, "outside": 0, "flat": 0}
+    for k in range(len(P)):
+        c = P[k].mean(axis=0)
+        ts = 1.0 / np.linalg.norm(P[k] - c, axis=1).max()
+        W = own_wrenches(P[k], N[k], 0.5, 8, ts, c)
+        try:
+            b = ConvexHull(W).equations[:, -1].max()
+        except QhullError:
+            assert res.degenerate[k] and res.epsilon[k] <= 0
+            seen["flat"] += 1
+            continue
+        if b <= 1e-9:
+            assert res.epsilon[k] == pytest.approx(-b, abs=1e-9)
+            seen["inside" if b < -1e-9 else "boundary"] += 1
+        else:
+            assert res.epsilon[k] <= -b + 1e-12  # minus the distance, at least the facet-plane distance
+            seen["outside"] += 1
+    assert seen["inside"] >= 10 and seen["outside"] >= 20 and seen["flat"] + seen["boundary"] >= 1, seen
+
+
+def test_epsilon_falls_back_to_merged_hull_when_unmerged_fails(monkeypatch):
+    import graspkit.metrics as metrics
+    from scipy.spatial import QhullError
+
+    p, n = sphere_grasps(13, 30, 4, noise=0.1)
+    want = epsilon(p, n, "hard", 0.5).epsilon
+    calls = {"Q0": 0, "default": 0}
+
+    def hull(W, qhull_options=None):
+        if qhull_options == "Q0":
+            calls["Q0"] += 1
+            raise QhullError("simulated precision error")
+        calls["default"] += 1
+        return ConvexHull(W)
+
+    monkeypatch.setattr(metrics, "ConvexHull", hull)
+    got = epsilon(p, n, "hard", 0.5).epsilon
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert calls["Q0"] == calls["default"] >= 5
+
+
+def test_separation_screen_never_certifies_an_interior_or_boundary_origin():
+    from graspkit.metrics import _separated
+
+    p, n = sphere_grasps(14, 200, 3)
+    Ws = []
+    for k in range(len(p)):
+        c = p[k].mean(axis=0)
+        Ws.append(own_wrenches(p[k], n[k], 0.5, 8, 1.0 / np.linalg.norm(p[k] - c, axis=1).max(), c))
+    Ws = np.array(Ws)
+    sep = _separated(Ws)
+    b = np.array([ConvexHull(W).equations[:, -1].max() for W in Ws])
+    assert not np.any(sep & (b <= 1e-9))
+    assert sep[b > 1e-3].mean() > 0.8  # and it catches most of the clearly separated ones
+    # the origin exactly on the boundary: two opposed frictionless pushes plus one more finger
+    W = np.array([[[1.0, 0, 0, 0, 0, 0], [-1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0]]])
+    assert not _separated(W)[0]
+
+
+# ----------------------------------------------------------------------------- epsilon: soft contacts
+
+
+def own_soft_wrenches(p, n, mu, mu_s, ts, center, elliptic, k=8):
+    """Soft contacts from the documented formulas: f = n + mu (x o + y t), torque r x f + mu_s z n."""
+    if elliptic:
+        L = max(2, -(-k // 4))
+        pts = [(np.cos(l * np.pi / (2 * L)) * np.cos(2 * np.pi * j / k), np.cos(l * np.pi / (2 * L)) * np.sin(2 * np.pi * j / k),
+                np.sin(l * np.pi / (2 * L))) for l in range(-(L - 1), L) for j in range(k)]
+    else:
+        pts = [(np.cos(2 * np.pi * j / k), np.sin(2 * np.pi * j / k), 0.0) for j in range(k)]
+    pts += [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0)]
+    rows = []
+    for pi, ni in zip(p, n):
+        ni = ni / np.linalg.norm(ni)
+        r = pi - center
+        o = -r - (-r @ ni) * ni
+        o /= np.linalg.norm(o)
+        t = np.cross(ni, o)
+        for x, y, z in pts:
+            f = ni + mu * (x * o + y * t)
+            rows.append(np.r_[f, ts * (np.cross(r, f) + mu_s * z * ni)])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("model", ["soft_linear", "soft_elliptic"])
+def test_soft_epsilon_matches_direct_qhull(model):
+    p, n = sphere_grasps(15, 30, 3)
+    res = epsilon(p, n, model, 0.5, 0.2)
+    inside = 0
+    for k in range(len(p)):
+        c = p[k].mean(axis=0)
+        ts = 1.0 / np.linalg.norm(p[k] - c, axis=1).max()
+        W = own_soft_wrenches(p[k], n[k], 0.5, 0.2, ts, c, model == "soft_elliptic")
+        b = ConvexHull(W).equations[:, -1].max()
+        if b <= 1e-9:
+            assert res.epsilon[k] == pytest.approx(-b, abs=1e-9)
+            inside += 1
+        else:
+            assert res.epsilon[k] <= -b + 1e-12
+    assert inside >= 3
+
+
+def test_soft_elliptic_inradius_and_sign_brackets_exact_force_closure():
+    from graspkit.metrics import soft_elliptic_directions, soft_elliptic_inradius
+
+    q = soft_elliptic_directions(8)
+    assert q.shape == (26, 3) and np.allclose(np.linalg.norm(q, axis=1), 1.0)
+    c = soft_elliptic_inradius(8)
+    # the support function of the point set over many directions: never below c, and close to it
+    u = np.random.default_rng(16).normal(size=(200000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    h = (u @ q.T).max(axis=1)
+    assert h.min() >= c - 1e-12 and h.min() < c + 2e-3
+    assert soft_elliptic_inradius(16) > soft_elliptic_inradius(8) > soft_elliptic_inradius(4)
+    # epsilon_k(mu, mu_s) > 0 => force-closure (exact cones); epsilon_k(mu / c, mu_s / c) <= 0 => not
+    p, n = sphere_grasps(17, 80, 3, noise=0.4)
+    fc = batch_force_closure(p, n, "soft_elliptic", 0.4, 0.05)
+    inner = epsilon(p, n, "soft_elliptic", 0.4, 0.05).epsilon
+    outer = epsilon(p, n, "soft_elliptic", 0.4 / c, 0.05 / c).epsilon
+    assert np.all(fc.force_closure[inner > 1e-12])
+    assert not np.any(fc.force_closure[(outer < -1e-12) & ~fc.marginal])
+    assert (inner > 0).sum() >= 3 and (outer < 0).sum() >= 10
+
+
+def test_epsilon_batch_in_chunks_equals_one_grasp_at_a_time(monkeypatch):
+    import graspkit.metrics as metrics
+
+    p, n = sphere_grasps(18, 25, 3)
+    models = ["hard", "soft_linear", "frictionless"]
+    whole = epsilon(p, n, models, 0.5, 0.1)
+    monkeypatch.setattr(metrics, "_CHUNK_WRENCHES", 50)  # 2 grasps per chunk
+    chunked = epsilon(p, n, models, 0.5, 0.1)
+    single = [epsilon(p[k], n[k], models, 0.5, 0.1).epsilon[0] for k in range(len(p))]
+    np.testing.assert_array_equal(chunked.epsilon, whole.epsilon)
+    np.testing.assert_array_equal(chunked.degenerate, whole.degenerate)
+    np.testing.assert_allclose(whole.epsilon, single, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("shape", ["box", "icosphere"])
+def test_epsilon_on_mesh_sampled_grasps_equals_direct_qhull(shape):
+    trimesh = pytest.importorskip("trimesh")
+    from scipy.spatial import QhullError
+
+    from graspkit.geometry.mesh import TriangleMesh, sample_contacts
+
+    tm = trimesh.creation.box(extents=[2.0, 1.2, 0.8]) if shape == "box" else trimesh.creation.icosphere(subdivisions=2)
+    mesh = TriangleMesh.from_arrays(tm.vertices, tm.faces)
+    compared = 0
+    for m in (3, 4):
+        P, N = sample_contacts(mesh, 60, m, seed=30 + m)
+        res = epsilon(P, N, "hard", 0.5)
+        for k in range(len(P)):
+            c = P[k].mean(axis=0)
+            W = own_wrenches(P[k], N[k], 0.5, 8, 1.0 / np.linalg.norm(P[k] - c, axis=1).max(), c)
+            try:
+                b = ConvexHull(W).equations[:, -1].max()
+            except QhullError:
+                assert res.degenerate[k]
+                continue
+            if b <= 1e-9:
+                assert res.epsilon[k] == pytest.approx(-b, abs=1e-9)
+                compared += 1
+            else:
+                assert res.epsilon[k] <= -b + 1e-12
+    assert compared >= 10

@@ -44,8 +44,13 @@ def test_quality_json_pipe_matches_certified_test(capsys):
 
 
 def test_quality_text_and_soft_contacts(capsys):
+    # the wedge has a soft-elliptic contact: epsilon on its linearised cone, with a note saying so
     code, out, _ = run_main(capsys, "quality", EXAMPLES / "wedge.yaml")
-    assert code == 0 and "force-closure" in out and "epsilon = n/a" in out
+    assert code == 0 and "force-closure" in out and "epsilon = n/a" not in out
+    assert "soft_elliptic cones linearised by 26 points" in out
+    code, out, _ = run_main(capsys, "quality", EXAMPLES / "wedge.yaml", "--json")
+    doc = json.loads(out)
+    assert doc["force_closure"] is True and doc["epsilon"] > 0  # epsilon > 0 implies force closure
 
 
 def test_quality_no_contacts_is_bad_input(tmp_path, capsys):

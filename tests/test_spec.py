@@ -94,14 +94,14 @@ BAD_CASES = [
     ("unknown_object_key", ".json", mutated("quadrilateral", _rename(["object", "polygon", "vertices"], "vertex")),
      ["object.polygon.vertex: unknown key (allowed: vertices)"], True),
     ("unknown_object_kind", ".json", mutated("quadrilateral", _rename(["object", "polygon"], "polygn")),
-     ["object.polygn: unknown key (allowed: polygon, polyhedron, surfaces)"], True),
+     ["object.polygn: unknown key (allowed: polygon, polyhedron, surfaces, mesh)"], True),
     ("unknown_surface_key", ".json", mutated("pipe", _set(["object", "surfaces", 1, "radius"], 10)),
      ["object.surfaces[1].radius: unknown key (allowed: type, center, axis, major_radius"], True),
     ("unknown_on_key", ".json", mutated("pipe", _rename(["contacts", 0, "on", "params"], "param")),
      ["contacts[0].on.param: unknown key (allowed: surface, params)"], True),
     ("two_objects", ".json", mutated("wedge", _set(["object", "polygon"], {"vertices": [[0, 0], [1, 0], [0, 1]]})),
-     ["object: exactly one of polygon, polyhedron, surfaces, got polygon, polyhedron"], True),
-    ("empty_object", ".json", {"object": {}}, ["object: exactly one of polygon, polyhedron, surfaces, got none"], True),
+     ["object: exactly one of polygon, polyhedron, surfaces, mesh, got polygon, polyhedron"], True),
+    ("empty_object", ".json", {"object": {}}, ["object: exactly one of polygon, polyhedron, surfaces, mesh, got none"], True),
     ("missing_model", ".json", mutated("wedge", _delete(["contacts", 1, "model"])), ["contacts[1].model: missing"], True),
     ("missing_mu", ".json", mutated("wedge", _delete(["contacts", 1, "mu"])),
      ["contacts[1].mu: missing (required for a hard contact)"], True),
@@ -268,7 +268,7 @@ def test_schema_is_package_data():
     assert json.loads(text) == grasp_schema()
 
 
-@pytest.mark.parametrize("name", ["wedge", "pipe", "quadrilateral"])
+@pytest.mark.parametrize("name", ["wedge", "pipe", "quadrilateral", "mesh_box"])
 def test_schema_accepts_examples_and_their_round_trip(validator, name):
     assert list(validator.iter_errors(raw_example(name))) == []
     gf = load_grasp_file(EXAMPLES / f"{name}.yaml")
@@ -366,7 +366,7 @@ def test_quadrilateral_reproduces_paper_000_section_5():
     assert [(loc.index, loc.params) for loc in gf.locations] == [(0, (2.016,)), (1, (6.191,)), (3, (1.3,))]
 
 
-@pytest.mark.parametrize("name", ["wedge", "pipe", "quadrilateral"])
+@pytest.mark.parametrize("name", ["wedge", "pipe", "quadrilateral", "mesh_box"])
 def test_round_trip_through_json(tmp_path, name):
     gf = load_grasp_file(EXAMPLES / f"{name}.yaml")
     path = tmp_path / f"{name}.json"

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from ..cli import add_file_argument, add_json_flag, emit, load, subcommand
 
 
@@ -23,7 +21,7 @@ def grasp_quality(grasp, *, num_edges: int = 8, gws: str = "L1", torque_scale: f
     """The quality document of one :class:`graspkit.Grasp` (force closure, epsilon, mu_min)."""
     from ..batch import as_batch, batch_force_closure
     from ..contacts import ContactModel
-    from ..metrics import epsilon, mu_min
+    from ..metrics import epsilon, mu_min, soft_elliptic_directions, soft_elliptic_inradius
 
     models = [c.model.value for c in grasp.contacts]
     mu = [c.mu for c in grasp.contacts]
@@ -37,12 +35,13 @@ def grasp_quality(grasp, *, num_edges: int = 8, gws: str = "L1", torque_scale: f
         "method": str(fc.method[0]),
         "marginal_tol": fc.marginal_tol,
     }
+    e = epsilon(grasp.positions, grasp.normals, models, mu, spin, num_edges=num_edges, gws=gws,
+                torque_scale=torque_scale)
+    doc.update(epsilon=float(e.epsilon[0]), epsilon_degenerate=bool(e.degenerate[0]), gws=gws,
+               num_edges=num_edges, torque_scale=float(e.torque_scale[0]), torque_center=e.center[0].tolist())
     if any(c.model is ContactModel.SOFT_ELLIPTIC for c in grasp.contacts):
-        doc.update(epsilon=None, epsilon_note="epsilon does not linearise soft_elliptic contacts")
-    else:
-        e = epsilon(grasp.positions, grasp.normals, models, mu, spin, num_edges=num_edges, gws=gws, torque_scale=torque_scale)
-        doc.update(epsilon=float(e.epsilon[0]), epsilon_degenerate=bool(e.degenerate[0]), gws=gws,
-                   num_edges=num_edges, torque_scale=float(e.torque_scale[0]), torque_center=e.center[0].tolist())
+        doc["epsilon_note"] = (f"soft_elliptic cones linearised by {len(soft_elliptic_directions(num_edges))} points "
+                               f"(inscribed; they contain the exact cones with mu and mu_spin times {soft_elliptic_inradius(num_edges):.4f})")
     if any(c.model.has_friction for c in grasp.contacts):
         r = mu_min(batch)
         doc.update(mu_min=float(r.mu_min[0]), friction_scale=float(r.friction_scale[0]),
@@ -66,6 +65,8 @@ def _quality(args) -> int:
     if doc.get("epsilon") is not None:
         lines.append(f"  epsilon = {doc['epsilon']:.6e}   ({doc['gws']}, {doc['num_edges']}-edge cones, torque scale "
                      f"{doc['torque_scale']:.6g}{'; flat wrench space' if doc['epsilon_degenerate'] else ''})")
+        if doc.get("epsilon_note"):
+            lines.append(f"            ({doc['epsilon_note']})")
     else:
         lines.append(f"  epsilon = n/a ({doc.get('epsilon_note')})")
     if doc.get("mu_min") is not None:

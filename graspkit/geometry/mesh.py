@@ -136,6 +136,21 @@ class TriangleMesh:
         """Length of the bounding-box diagonal."""
         return float(np.linalg.norm(np.ptp(self.vertices, axis=0)))
 
+    @property
+    def face_polygons(self) -> list[np.ndarray]:
+        """Each face's corners, a list of F arrays of shape (3, 3) (the interface of
+        :attr:`graspkit.geometry.Polyhedron.face_polygons`).  Every triangle is its own planar face:
+        coplanar neighbours are not merged, so a contact region on a mesh ends at its triangle's
+        edges (a conservative ``rho_U`` in :mod:`graspkit.contact_regions`)."""
+        return list(self.triangles)
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume (divergence theorem; > 0 for a watertight mesh, which is oriented outward
+        by :meth:`from_arrays`); meaningless for an open mesh."""
+        T = self.triangles
+        return float(np.einsum("ij,ij->i", T[:, 0], np.cross(T[:, 1], T[:, 2])).sum() / 6.0)
+
     def centroid(self) -> np.ndarray:
         """Centre of mass of the solid (uniform density) for a watertight mesh, else of the surface."""
         T = self.triangles
@@ -185,6 +200,18 @@ class TriangleMesh:
                 raise SpecError(f"points[{k}]: {dist[k]:.6g} from the mesh surface (max_distance {tol:g}), got {flat[k].tolist()}")
         shape = P.shape[:-1]
         return SnapResult(pos.reshape(P.shape), self.normals[fid].reshape(P.shape), fid.reshape(shape), dist.reshape(shape))
+
+    def faces_near(self, point: Any, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """Every face within ``tol`` (length units) of one point ``(3,)``, in face order.
+
+        Returns ``(faces, distances)``: int array ``(k,)`` ascending and their distances; empty when
+        the point is farther than ``tol`` from every face.  A point on an edge or a vertex of the mesh
+        lies on several faces; the caller chooses among their normals.
+        """
+        q = check_finite_array(point, "point", (3,))
+        d = np.linalg.norm(_closest_on_triangles(q[None, :], self.triangles)[0] - q, axis=1)
+        idx = np.flatnonzero(d <= tol)
+        return idx, d[idx]
 
     def ray_exit(self, origins: np.ndarray, directions: np.ndarray, *, t_min: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
         """First intersection of each ray with the surface beyond ``t_min * size``: (t, face), t = inf if none."""
@@ -268,7 +295,7 @@ def load_mesh(path: str | Path) -> TriangleMesh:
     except Exception as exc:  # noqa: BLE001 -- trimesh raises many types for bad files
         raise SpecError(f"{path}: cannot read the mesh: {type(exc).__name__}: {' '.join(str(exc).split())}") from None
     if len(getattr(tm, "faces", [])) == 0:
-        raise DegenerateGeometryError(f"{path}: the mesh has no faces")
+        raise DegenerateGeometryError(f"{path}: no triangles could be read (not a mesh file, or an empty mesh)")
     return TriangleMesh.from_arrays(np.asarray(tm.vertices), np.asarray(tm.faces), source=str(path))
 
 
