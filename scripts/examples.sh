@@ -3,8 +3,8 @@
 # grasp example, and each paper's analysis on its own example.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh yaml
-for f in examples/wedge.yaml examples/pipe.yaml examples/quadrilateral.yaml; do
+bash scripts/setup.sh yaml,mesh
+for f in examples/wedge.yaml examples/pipe.yaml examples/quadrilateral.yaml examples/mesh_box.yaml; do
   echo "== graspkit closure $f"
   .venv/bin/graspkit closure "$f"
 done
