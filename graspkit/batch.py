@@ -1,7 +1,7 @@
 r"""Force closure for many grasps at once: exact cones, a margin, and a ``marginal`` flag.
 
 :func:`batch_force_closure` takes arrays of ``N`` grasps of ``m`` contacts and decides every one of them
-exactly (no linearised friction cone).  Three routes:
+exactly (no linearised friction cone).  Four routes:
 
 ``"triangle"`` (vectorised, closed form): three hard contacts (spatial or planar).
     A grasp is force-closure iff its grasp matrix has full rank and a strictly internal force exists
@@ -46,6 +46,16 @@ exactly (no linearised friction cone).  Three routes:
     negative margin (40 of the 1,000 three-contact grasps of the peer benchmark are of this kind --
     all on the box; the conic reference calls them marginal, its margin being ~1e-11 there -- which
     probably accounts for many of the "74 marginal" grasps its README reports).
+``"screen"`` (vectorised, the default for spatial grasps of m >= 4 hard contacts): the sign of the
+    same :math:`s^*` decided by certificates checked directly (:func:`_hard_screened`): an internal
+    force strictly inside every cone with ``G`` of full rank (force closure), or a wrench direction whose
+    contact movements lie strictly inside every dual cone (not force-closure).  Cheap screens decide most
+    grasps -- the projection of equal normal forces onto ``null(G)``, and pure translations centring the
+    smallest spherical cap of the normals -- and a batched barrier method supplies candidates for the
+    rest, each grasp leaving once decided.  ``margin`` is then a certified bound on :math:`s^*` on the
+    deciding side (``0 < margin <= s*`` or ``s* <= margin < 0``), not :math:`s^*` itself; pass
+    ``exact_margin=True`` for the ``"socp"`` route.  On the 1,000 four-contact grasps of the peer
+    benchmark it gives the same verdicts and marginal flags as the ``"socp"`` route, 10-15x faster.
 ``"certified"`` (every other grasp): :func:`graspkit.closure.force_closure`, one grasp at a time.
     ``margin = -zeta* / scale`` (paper 003's :math:`\zeta^*` over ``scale = max_i ||c_i||``); it depends
     on the frame origin and unit, the verdict does not.  Collinear three-contact grasps also take
@@ -223,7 +233,7 @@ class BatchClosureResult:
     marginal : ndarray of bool, shape (N,)
         ``|margin| <= marginal_tol``: on the boundary of force closure within rounding.
     method : ndarray of str, shape (N,)
-        ``"triangle"``, ``"socp"`` or ``"certified"``.
+        ``"triangle"``, ``"screen"``, ``"socp"`` or ``"certified"``.
     marginal_tol : float
     """
 
@@ -542,11 +552,356 @@ def _socp_margin(
     return s_hat, np.where(none, 0.0, gap), ok
 
 
+# ----------------------------------------------------------------------------- the screened route
+
+TRIAL_STEPS = np.array([1.0, 0.5, 0.25, 0.125])
+
+#: stage codes of :func:`_hard_screened` (what decided each grasp)
+STAGES = ("undecided", "no internal force", "normal-force screen", "translation screen", "barrier certificate")
+#: the order in which the stages run
+STAGE_ORDER = (3, 1, 2, 4)
+
+
+def _chain(op: Callable, a: np.ndarray, axis: int) -> np.ndarray:
+    """``op``-reduction over a short axis by chained elementwise calls (numpy's reductions over a
+    small trailing axis are several times slower)."""
+    a = np.moveaxis(a, axis, 0)
+    out = a[0]
+    for x in a[1:]:
+        out = op(out, x)
+    return out
+
+
+def _min_m(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    return _chain(np.minimum, a, axis)
+
+
+def _max_m(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    return _chain(np.maximum, a, axis)
+
+
+def _sum_m(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    return _chain(np.add, a, axis)
+
+
+def _all_m(a: np.ndarray, axis: int = -1) -> np.ndarray:
+    return _chain(np.logical_and, a, axis)
+
+
+def _translation_candidates(nrm: np.ndarray) -> np.ndarray:
+    """Unit translations that can centre the smallest spherical cap holding the normals: (N, c, 3).
+
+    The centre of the smallest cap is the normalised midpoint of two normals or the circumcentre of
+    three (on their side of the sphere); the sum of all normals is added.  Zero rows (degenerate
+    pairs or triples) are harmless: they certify nothing.
+    """
+    m = nrm.shape[1]
+    pairs = np.array(list(itertools.combinations(range(m), 2)))
+    cands = [nrm[:, pairs[:, 0]] + nrm[:, pairs[:, 1]]]
+    if m >= 3:
+        tr = np.array(list(itertools.combinations(range(m), 3)))
+        a, b, c = nrm[:, tr[:, 0]], nrm[:, tr[:, 1]], nrm[:, tr[:, 2]]
+        cc = _cross3(b - a, c - a)
+        cands.append(cc * np.where(np.einsum("nci,nci->nc", cc, a) >= 0, 1.0, -1.0)[..., None])
+    cands.append(nrm.sum(axis=1, keepdims=True))
+    C = np.concatenate(cands, axis=1)
+    nc = np.sqrt(np.einsum("nci,nci->nc", C, C))[..., None]
+    return np.divide(C, nc, out=np.zeros_like(C), where=nc > 1e-300)
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (faster than np.cross for many small vectors)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def _dual_bound(dn: np.ndarray, dt: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    r"""Upper bound on :math:`s^*` from a wrench direction with contact movements ``delta = G^T v``.
+
+    ``dn`` (..., m) normal and ``dt`` (..., m) tangential-norm components.  With
+    :math:`\zeta_i = \delta_{in} - \mu_i\|\delta_{it}\|` and :math:`S = \sum_i \delta_{in}`, weak duality of
+    the program of :func:`_socp_margin` gives :math:`s^* \le -\min_i\zeta_i / \max_i(S - m\zeta_i)`
+    (and :math:`s^* = -\infty` when the denominator is <= 0).  Negative iff every :math:`\zeta_i > 0`:
+    then ``v`` separates the origin from the grasp's wrench cone and the grasp is not force-closure.
+    """
+    m = dn.shape[-1]
+    zeta = dn - mu * dt
+    S = _sum_m(dn)
+    den = _max_m(S[..., None] - m * zeta)
+    zmin = _min_m(zeta)
+    return np.where(den > 0, -zmin / np.where(den > 0, den, 1.0), np.where(zmin > 0, -np.inf, np.inf))
+
+
+def _hard_screened(
+    pos: np.ndarray, nrm: np.ndarray, mu: np.ndarray, *, tol: float = MARGINAL_TOL, rank_tol: float = 1e-9,
+    max_newton: int = 60, t0: float = 30.0, t_factor: float = 30.0, centred: float = 1.0, max_halvings: int = 12,
+    predict: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""Verdicts of spatial hard-finger grasps (m >= 3) by exact certificates, most without an SOCP solve.
+
+    Brackets :math:`s^*`, the margin of :func:`_socp_margin` (exact circular cones), between certified
+    bounds until the bracket settles its sign or puts it within ``tol`` of zero:
+
+    * lower bound (force closure when > ``tol``): an internal force ``f = Z y`` (``Z`` an orthonormal
+      basis of ``null(G)`` from a QR factorisation of ``G^T``) gives
+      :math:`\hat s = \min_i (f_{in} - \|f_{it}\|/\mu_i) / \sum_i f_{in} \le s^*`; force closure also
+      needs ``G`` of full rank, certified by :math:`1/(\|R\|_F \|R^{-1}\|_F) > 10^3 rank\_tol` (a lower
+      bound on :math:`\sigma_{min}/\sigma_{max}`; ``R`` the triangular factor);
+    * upper bound (not force-closure when < ``-tol``): a wrench direction ``v`` with contact movements
+      :math:`\delta = G^T v` gives :math:`s^* \le` :func:`_dual_bound` ``(delta)``, negative iff every
+      :math:`\delta_i` lies strictly inside its dual cone (``v`` separates the origin from the wrench cone).
+
+    Both are evaluated in floating point from the candidate itself (rounding ~1e-15, far below ``tol``).
+
+    Stages (cheapest first, each on the grasps still undecided): (3) pure translations ``v`` centring the
+    smallest spherical cap of the normals (exact over translations; needs only the normals, so it runs
+    first); (2) the projection of equal unit normal forces onto ``null(G)``; (4) a batched log-barrier Newton method (long steps in the barrier weight
+    with a predictor along the central path) on the force-space program, whose iterates are primal
+    candidates and whose dual estimates linearised at the Newton point, projected onto the range of
+    ``G^T``, are dual candidates, both tested at every step; a grasp leaves the batch once its bracket
+    decides.  Verdicts rest on these checked bounds only.  A grasp is called marginal when its primal
+    bound is ``>= -tol`` and either its dual bound or, at an approximately centred point (Newton
+    decrement < 1/2), the barrier's duality-gap bound ``s + 2 nu / t`` is ``<= tol`` (degenerate optima,
+    common at the boundary, make the dual estimate converge like ``t**-1/2``).  (1) marks grasps without
+    any internal force of positive total normal force (:math:`s^* = -\infty`).
+
+    Parameters
+    ----------
+    pos, nrm : ndarray, shape (N, m, 3)
+        Contact points and unit inward normals.
+    mu : ndarray, shape (N, m)
+        Friction coefficients.
+    tol : float
+        Marginal band of ``s*``.
+    rank_tol : float
+        Rank tolerance of ``G`` (as in :func:`_socp_margin`).
+    max_newton, t0, t_factor, centred, max_halvings, predict
+        Barrier stage: at most ``max_newton`` Newton steps; barrier weight from ``t0``, multiplied by
+        ``t_factor`` once the Newton decrement is below ``centred`` (with a predictor step along the
+        central path if ``predict``); ``max_halvings`` halvings of the predictor step to stay inside.
+        They change the work done, never a decision's validity.
+
+    Returns
+    -------
+    margin, stage : ndarray, shape (N,)
+        ``stage`` indexes :data:`STAGES`, 0 = undecided (left for the exact route); for a decided grasp
+        ``margin`` is ``s_hat > tol`` (force closure), a bound ``< -tol`` (not force-closure) or, when the
+        bracket lies within ``[-tol, tol]``, its primal end (marginal).
+    """
+    N, m, _ = pos.shape
+    margin = np.full(N, np.nan)
+    stage = np.zeros(N, dtype=np.int8)
+    if 3 * m <= 6:
+        return margin, stage
+    # stage 3 first: it needs only the normals, and spares the rest of the work on the grasps it decides
+    C = _translation_candidates(nrm)  # (N, c, 3), unit or zero rows
+    dn = np.matmul(C, nrm.transpose(0, 2, 1))  # normal movement of every contact (N, c, m)
+    dtn = np.sqrt(np.maximum(np.einsum("nci,nci->nc", C, C)[..., None] - dn * dn, 0.0))  # tangential
+    best = np.argmax(_min_m(dn - mu[:, None, :] * dtn), axis=1)  # same scale: |v| = 1
+    rows = np.arange(N)
+    bnd = _dual_bound(dn[rows, best], dtn[rows, best], mu)
+    hit = bnd < -tol
+    margin[hit], stage[hit] = bnd[hit], 3
+    rest = np.flatnonzero(~hit)
+    if rest.size:
+        margin[rest], stage[rest] = _screen_core(
+            pos[rest], nrm[rest], mu[rest], tol=tol, rank_tol=rank_tol, max_newton=max_newton, t0=t0,
+            t_factor=t_factor, centred=centred, max_halvings=max_halvings, predict=predict)
+    return margin, stage
+
+
+def _screen_core(pos: np.ndarray, nrm: np.ndarray, mu: np.ndarray, *, tol: float, rank_tol: float, max_newton: int,
+                 t0: float, t_factor: float, centred: float, max_halvings: int,
+                 predict: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Stages 1, 2 and 4 of :func:`_hard_screened` (which see) on the grasps the translations left."""
+    N, m, _ = pos.shape
+    q = 3 * m
+    k = q - 6
+    margin = np.full(N, np.nan)
+    stage = np.zeros(N, dtype=np.int8)
+    if k <= 0:
+        return margin, stage
+    cen = pos.mean(axis=1, keepdims=True)
+    rc = pos - cen
+    L = np.sqrt(_max_m(np.einsum("nmi,nmi->nm", rc, rc)))
+    L = np.where(L > 0, L, 1.0)
+    r = rc / L[:, None, None]
+    o, t = _frames(nrm)
+    E = np.stack([nrm, o, t], axis=2)  # (N, m, 3 comps, xyz)
+    GT = np.empty((N, m, 3, 6))
+    GT[..., :3] = E
+    GT[..., 3:] = _cross3(r[:, :, None, :], E)
+    GT = GT.reshape(N, q, 6)  # G^T: rows [e; r x e] for e = n, o, t of every contact
+    Q, R = np.linalg.qr(GT, mode="complete")
+
+    def full_rank(idx: np.ndarray) -> np.ndarray:
+        """sigma_min/sigma_max of G >= 1/(|R|_F |R^-1|_F) > 1e3 rank_tol (R = triangular factor)."""
+        R1 = R[idx, :6, :]
+        nz = _min_m(np.abs(np.einsum("nii->ni", R1))) > 1e-300
+        Ri = np.linalg.inv(np.where(nz[:, None, None], R1, np.eye(6)[None]))
+        return nz & (np.einsum("nij,nij->n", R1, R1) * np.einsum("nij,nij->n", Ri, Ri) < (rank_tol * 1e3) ** -2)
+
+    Z = Q[:, :, 6:]  # (N, q, k)
+    nid = 3 * np.arange(m)
+    a = _sum_m(Z[:, nid, :], axis=1)  # Z^T e
+    aa = np.einsum("nk,nk->n", a, a)
+    none = aa <= 1e-24
+    margin[none], stage[none] = -np.inf, 1
+    aa = np.where(none, 1.0, aa)
+    F0 = np.matmul(Z, (a / aa[:, None])[..., None]).reshape(N, m, 3)  # unit total normal force
+    s1 = _min_m(F0[..., 0] - np.sqrt(F0[..., 1] ** 2 + F0[..., 2] ** 2) / mu)
+    cand = np.flatnonzero(~none & (s1 > tol))
+    fc = cand[full_rank(cand)]
+    margin[fc], stage[fc] = s1[fc], 2
+    gi = np.flatnonzero(stage == 0)  # global ids of the active grasps
+    if gi.size == 0 or max_newton <= 0:
+        return margin, stage
+    # --- barrier Newton on the rest: x = (z, s), f = F0 + Z B z, B an orthonormal basis of a-perp
+    n_ = gi.size
+    nv = k
+    ah = a[gi] / np.sqrt(aa[gi])[:, None]
+    w = ah.copy()
+    w[:, 0] += np.where(ah[:, 0] >= 0, 1.0, -1.0)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    Hh = np.eye(k)[None] - 2 * np.einsum("ni,nj->nij", w, w)  # Householder: column 0 = -+ a-hat
+    Zg = Z[gi]
+    mug = mu[gi]
+    A = np.zeros((n_, m, 3, nv))
+    A[..., :-1] = np.matmul(Zg, Hh[:, :, 1:]).reshape(n_, m, 3, k - 1)
+    A[:, :, 0, -1] = -1.0
+    A[:, :, 0, :] *= mug[..., None]
+    b = F0[gi].copy()  # u_i = A_i x + b_i = (mu_i (f_in - s), f_io, f_it) in the second-order cone
+    b[..., 0] *= mug
+    Jd = np.array([1.0, -1.0, -1.0])
+    AJA = np.matmul((A * Jd[:, None]).transpose(0, 1, 3, 2), A)  # A_i^T J A_i, (n, m, nv, nv)
+    x = np.zeros((n_, nv))
+    x[:, -1] = s1[gi] - 1.0
+    tpar = np.full(n_, t0)
+    fr = full_rank(gi)
+    Pe = np.matmul(Zg, a[gi][..., None])[..., 0]  # projection of e onto null(G)
+    ePe = aa[gi]
+    ea = np.zeros(q)
+    ea[nid] = 1.0
+    reg = 1e-14 * np.eye(nv)[None]
+
+    def rad(u: np.ndarray) -> np.ndarray:
+        return np.sqrt(u[..., 1] * u[..., 1] + u[..., 2] * u[..., 2])
+
+    u = np.einsum("nmcv,nv->nmc", A, x) + b
+    stuck = np.zeros(n_, dtype=int)
+    live = np.ones(n_, dtype=bool)  # rows still undecided (decided rows are dropped in bulk)
+    nu = 2.0 * m  # complexity of the barrier (m second-order cones)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rows left behind may degenerate
+        for _ in range(max_newton):
+            ru = rad(u)
+            lo = u[..., 0] - ru
+            dl = lo * (u[..., 0] + ru)  # (n, m) > 0 inside
+            # Newton direction of the barrier problem  max t s + sum_i log dl_i  at the current iterate
+            uJ = u * Jd
+            gdl = 2 * np.einsum("nmc,nmcv->nmv", uJ, A) / dl[..., None]  # gradients of log dl_i
+            g = -_sum_m(gdl, axis=1)
+            g[:, -1] -= tpar
+            Hs = -2 * np.matmul((1.0 / dl)[:, None, :], AJA.reshape(n_, m, nv * nv)).reshape(n_, nv, nv)
+            Hs += np.matmul(gdl.transpose(0, 2, 1), gdl)
+            Hs += reg * np.trace(Hs, axis1=1, axis2=2)[:, None, None]
+            rhs = np.zeros((n_, nv, 2))
+            rhs[:, :, 0] = -g
+            rhs[:, -1, 1] = 1.0
+            try:
+                sol = np.linalg.solve(Hs, rhs)
+            except np.linalg.LinAlgError:  # an exactly singular Hessian somewhere in the batch
+                sol = np.matmul(np.linalg.pinv(Hs), rhs)
+            sol = np.where(np.isfinite(sol), sol, 0.0)
+            dx, xt = sol[..., 0], sol[..., 1]  # Newton step; tangent dx/dt of the central path
+            la2 = np.maximum(-np.einsum("nv,nv->n", g, dx), 0.0)  # squared Newton decrement
+            # certified bounds at the current (strictly feasible) iterate
+            sp = _min_m(lo / mug) + x[:, -1]
+            du = np.einsum("nmcv,nv->nmc", A, dx)
+            # dual estimate linearised at the Newton point: satisfies the program's equality constraints
+            # exactly (it is the Newton equation), unlike the barrier gradient at a point off the path
+            duJ = du * Jd
+            wf = (2.0 / (tpar[:, None] * dl))[..., None] * (
+                uJ + duJ - uJ * (2.0 * _sum_m(uJ * du) / dl)[..., None])
+            wf[..., 0] *= mug  # as duals of the force (contact frame)
+            wf = wf.reshape(n_, q)
+            Pw = np.matmul(Zg, np.matmul(wf[:, None, :], Zg).transpose(0, 2, 1))[..., 0]  # projection on null(G)
+            c = _sum_m(Pw[:, nid]) / ePe
+            dlt = (wf - c[:, None] * ea - Pw + c[:, None] * Pe).reshape(n_, m, 3)  # in the range of G^T
+            ub = _dual_bound(dlt[..., 0], rad(dlt), mug)
+            # near a centred point the barrier's duality gap also bounds s* (used only to call a grasp
+            # marginal, never for a verdict: degenerate optima make the dual estimate converge slowly)
+            ubt = np.where(la2 < 0.25, x[:, -1] + 2.0 * nu / tpar, np.inf)
+            dec_fc = (sp > tol) & fr
+            dec_no = (ub < -tol) & ~dec_fc
+            dec_mg = (sp >= -tol) & (np.minimum(ub, ubt) <= tol) & ~dec_fc & ~dec_no
+            dec = (dec_fc | dec_no | dec_mg) & live
+            if dec.any():
+                fc_, no_, mg_ = dec_fc & dec, dec_no & dec, dec_mg & dec
+                margin[gi[fc_]], margin[gi[no_]], margin[gi[mg_]] = sp[fc_], ub[no_], sp[mg_]
+                stage[gi[dec]] = 4
+                live &= ~dec
+                if not live.any():
+                    break
+                if live.sum() < 0.7 * n_:  # drop the decided rows (until then they ride along, unused)
+                    keep = live
+                    gi, A, AJA, b, x, u, tpar, fr, Zg, Pe, ePe, mug, dl, stuck, dx, xt, la2, du, live = (
+                        gi[keep], A[keep], AJA[keep], b[keep], x[keep], u[keep], tpar[keep], fr[keep], Zg[keep],
+                        Pe[keep], ePe[keep], mug[keep], dl[keep], stuck[keep], dx[keep], xt[keep], la2[keep],
+                        du[keep], live[keep])
+                    n_ = gi.size
+            # step: the largest of 1, 1/2, 1/4, 1/8 that stays inside and ascends the barrier objective
+            # (all tried at once), else the damped Newton step 1/(1+lambda) of self-concordance theory
+            f0 = tpar * x[:, -1] + _sum_m(np.log(dl))
+            slack = 1e-12 * (np.abs(f0) + 1.0)  # rounding of the objective: do not stall on it
+            trial = np.empty((5, n_))
+            trial[:4] = TRIAL_STEPS[:, None]
+            trial[4] = 1.0 / (1.0 + np.sqrt(la2))
+            un = u[None] + trial[..., None, None] * du[None]
+            rn = rad(un)
+            inn = un[..., 0] > rn
+            dln = np.where(inn, (un[..., 0] - rn) * (un[..., 0] + rn), 1.0)
+            f1 = tpar * (x[:, -1] + trial * dx[:, -1]) + _sum_m(np.log(dln))
+            ok = _all_m(inn)
+            ok[:4] &= f1[:4] >= f0 + 0.01 * trial[:4] * la2 - slack
+            first = np.argmax(ok, axis=0)
+            cols = np.arange(n_)
+            step = np.where(ok[first, cols], trial[first, cols], 0.0)
+            stuck = np.where(step == 0.0, stuck + 1, 0)
+            x += step[:, None] * dx
+            u = u + step[:, None, None] * du
+            up = la2 < centred * centred
+            if predict and up.any():
+                # predictor: the central path is nearly affine in 1/t, x(t') ~ x + t (1 - t/t') dx/dt
+                h = np.where(up, tpar * (1.0 - 1.0 / t_factor), 0.0)
+                dup = np.einsum("nmcv,nv->nmc", A, xt)
+                for _ in range(max_halvings):
+                    un = u + h[:, None, None] * dup
+                    inside = _all_m(un[..., 0] > rad(un))
+                    if inside.all():
+                        break
+                    h = np.where(inside, h, 0.5 * h)
+                h = np.where(inside, h, 0.0)
+                x += h[:, None] * xt
+                u = u + h[:, None, None] * dup
+            tpar = np.where(up, tpar * t_factor, tpar)
+            live &= stuck < 2  # no progress at this barrier weight: left to the exact route (stage 0)
+            if not live.any():
+                break
+    return margin, stage
+
+
 # ----------------------------------------------------------------------------- public entry
 
 
 def _socp_route(batch: GraspBatch) -> bool:
     return all(mo in SOCP_MODELS for mo in batch.models)
+
+
+def _screen_route(batch: GraspBatch) -> bool:
+    return batch.dim == 3 and batch.m >= 4 and all(mo is ContactModel.HARD for mo in batch.models)
 
 
 def _triangle_route(batch: GraspBatch) -> bool:
@@ -563,6 +918,7 @@ def batch_force_closure(
     marginal_tol: float = MARGINAL_TOL,
     progress: Callable[[int, int], None] | None = None,
     seed: int = 0,
+    exact_margin: bool = False,
 ) -> BatchClosureResult:
     r"""Exact force closure of ``N`` grasps, with a signed margin and a ``marginal`` flag.
 
@@ -583,6 +939,11 @@ def batch_force_closure(
         Called as the certified route works through its grasps (for a progress bar).
     seed : int
         Seed of :func:`graspkit.closure.force_closure`'s random starts.
+    exact_margin : bool, default False
+        Spatial grasps of four or more hard contacts are decided on the ``"screen"`` route by
+        certificates whose margin is a certified bound on :math:`s^*` (``0 < margin <= s*`` for force
+        closure, ``s* <= margin < 0`` otherwise; same verdicts).  ``True`` sends them to the ``"socp"``
+        route, whose margin is :math:`s^*` itself to ``2e-10`` (several times slower).
 
     Returns
     -------
@@ -598,6 +959,15 @@ def batch_force_closure(
     >>> r = batch_force_closure(p[None], -p[None], "hard", mu=0.2)
     >>> bool(r.force_closure[0]), str(r.method[0])
     (True, 'triangle')
+
+    Four at the vertices of a regular tetrahedron inscribed in the unit sphere, mu = 0.5: the equal
+    normal forces are already a strictly internal force (the "screen" route's cheapest certificate),
+    and here its bound is the exact margin (1/4: every normal force can drop by a quarter of the total):
+
+    >>> t = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / np.sqrt(3)
+    >>> r = batch_force_closure(t[None], -t[None], "hard", mu=0.5)
+    >>> bool(r.force_closure[0]), str(r.method[0]), round(float(r.margin[0]), 6)
+    (True, 'screen', 0.25)
     """
     batch = positions if isinstance(positions, GraspBatch) else as_batch(positions, normals, models, mu, mu_spin)
     marginal_tol = check_positive(marginal_tol, "marginal_tol")
@@ -612,6 +982,12 @@ def batch_force_closure(
         margin[~col] = tm[~col]
         method[~col] = "triangle"
         todo = np.flatnonzero(col)
+    if _screen_route(batch) and not exact_margin and todo.size:
+        sm, st = _hard_screened(batch.positions[todo], batch.normals[todo], batch.mu[todo], tol=marginal_tol)
+        dec = st > 0
+        margin[todo[dec]] = sm[dec]
+        method[todo[dec]] = "screen"
+        todo = todo[~dec]
     if _socp_route(batch) and todo.size:
         sub = batch.subset(todo)
         s_hat, gap, ok = _socp_margin(sub)

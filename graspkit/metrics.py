@@ -637,7 +637,7 @@ def mu_min(
         near = ~settled & ok & (np.abs(s_hat) <= 1e-6) if stop else np.zeros_like(settled)
         u = ~settled & ~near  # not converged (or at the search limits): the certified route decides
         if u.any():
-            r = batch_force_closure(batch.subset(idx[u]).scaled(s[u]))
+            r = batch_force_closure(batch.subset(idx[u]).scaled(s[u]), exact_margin=True)
             fc_[u], margin[u] = r.force_closure, np.where(np.isfinite(r.margin), r.margin, -1.0)
         stopped[idx[near]] = True
         out[idx[near]] = s[near]

@@ -37,8 +37,8 @@ def box(rng, n, m):
     return pos, nin
 
 
-def check_against_reference(P, N, mu, models="hard"):
-    res = batch_force_closure(P, N, models, mu)
+def check_against_reference(P, N, mu, models="hard", **kw):
+    res = batch_force_closure(P, N, models, mu, **kw)
     compared = 0
     for k in range(len(P)):
         muk = mu if (mu is None or np.isscalar(mu)) else list(mu[k])
@@ -78,11 +78,13 @@ def test_planar_three_contacts_agree():
 
 
 @pytest.mark.parametrize("shape", ["sphere", "box"])
-def test_four_contacts_socp_route_agrees_with_conic_reference(shape):
+@pytest.mark.parametrize("exact_margin", [False, True])
+def test_four_contacts_agree_with_conic_reference(shape, exact_margin):
+    # exact_margin=False: the "screen" route (certificates); True: the "socp" route (s* itself)
     rng = np.random.default_rng(20240612)
     P, N = (sphere if shape == "sphere" else box)(rng, 120, 4)
-    res, compared = check_against_reference(P, N, 0.5)
-    assert np.count_nonzero(res.method == "socp") >= 110
+    res, compared = check_against_reference(P, N, 0.5, exact_margin=exact_margin)
+    assert np.count_nonzero(res.method == ("socp" if exact_margin else "screen")) >= 110
     assert compared >= 100 and 0 < res.force_closure.sum() < len(P)
 
 
@@ -97,7 +99,8 @@ def test_socp_margin_equals_reference_margin():
     for models, m, mu, spin in cases:
         P, _ = sphere(rng, 25, m)
         N = -P + 0.3 * rng.normal(size=P.shape)
-        res = batch_force_closure(P, N, models, mu, spin)
+        res = batch_force_closure(P, N, models, mu, spin, exact_margin=True)
+        assert np.count_nonzero(res.method == "socp") >= 15
         for k in np.flatnonzero(res.method == "socp")[:15]:
             g = Grasp.from_arrays(P[k], N[k], models, mu=mu, mu_spin=spin)
             ref = reference_force_closure(g)

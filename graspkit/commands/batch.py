@@ -71,6 +71,9 @@ def _configure(p) -> None:
     p.add_argument("--torque-scale", type=float, default=None, metavar="S",
                    help="epsilon torque scale, 1/length (default 1 / max distance of a contact from the contacts' centroid)")
     p.add_argument("--marginal-tol", type=float, default=1e-9, metavar="T", help="marginal band of the margin (default 1e-9)")
+    p.add_argument("--exact-margin", action="store_true",
+                   help="margin = s* itself for grasps of >= 4 hard contacts (default: a certified bound on s*, "
+                        "same verdicts, several times faster)")
     p.add_argument("--chunk", type=int, default=5000, metavar="C", help="grasps per progress step (default 5000)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -244,7 +247,7 @@ def _batch(args) -> int:
             part = batch.subset(np.arange(len(idx))[sl])
             rows = idx[sl]
             if "force_closure" in metrics:
-                r = batch_force_closure(part, marginal_tol=args.marginal_tol)
+                r = batch_force_closure(part, marginal_tol=args.marginal_tol, exact_margin=args.exact_margin)
                 cols["force_closure"][rows] = r.force_closure
                 cols["margin"][rows] = r.margin
                 cols["marginal"][rows] = r.marginal

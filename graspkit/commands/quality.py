@@ -27,7 +27,7 @@ def grasp_quality(grasp, *, num_edges: int = 8, gws: str = "L1", torque_scale: f
     mu = [c.mu for c in grasp.contacts]
     spin = [c.mu_spin for c in grasp.contacts]
     batch = as_batch(grasp.positions, grasp.normals, models, mu, spin)
-    fc = batch_force_closure(batch)
+    fc = batch_force_closure(batch, exact_margin=True)  # one grasp: the margin itself, not a bound
     doc: dict[str, Any] = {
         "force_closure": bool(fc.force_closure[0]),
         "margin": float(fc.margin[0]),
