@@ -146,3 +146,23 @@ def test_batch_real_process(tmp_path):
                            str(tmp_path / "r.jsonl")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert len((tmp_path / "r.jsonl").read_text().splitlines()) == 12
+
+
+def test_batch_row_naming_a_mesh_resolves_its_path_beside_grasps(tmp_path, capsys, monkeypatch):
+    # A JSON Lines row may be a whole grasp file; a mesh path in it is relative to the GRASPS file's
+    # directory (as a grasp file's is to its own), not to the working directory.
+    pytest.importorskip("trimesh")
+    import shutil
+    import yaml
+
+    (tmp_path / "data").mkdir()
+    shutil.copy(EXAMPLES / "meshes" / "box.stl", tmp_path / "data" / "box.stl")
+    doc = yaml.safe_load((EXAMPLES / "mesh_box.yaml").read_text())
+    doc["object"]["mesh"]["path"] = "box.stl"
+    (tmp_path / "data" / "g.jsonl").write_text(json.dumps(doc) + "\n")
+    monkeypatch.chdir(tmp_path)  # elsewhere: box.stl is not in the working directory
+    code, _, err = run_main(capsys, "batch", "data/g.jsonl", "--metrics", "force_closure", "--out", "r.jsonl", "--quiet")
+    assert code == 0, err
+    row = json.loads((tmp_path / "r.jsonl").read_text())
+    expected = force_closure(load_grasp_file(EXAMPLES / "mesh_box.yaml").grasp)
+    assert row["force_closure"] == expected.force_closure is True

@@ -81,14 +81,14 @@ def _configure(p) -> None:
 # ----------------------------------------------------------------------------- reading
 
 
-def _row_arrays(doc: Any, where: str) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], list[float], list[float]]:
+def _row_arrays(doc: Any, where: str, base_dir: Path = Path(".")) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], list[float], list[float]]:
     if not isinstance(doc, dict):
         raise SpecError(f"{where}: must be a JSON object, got {type(doc).__name__}")
     if "contacts" in doc:
         from ..spec import parse_grasp
 
         try:
-            g = parse_grasp(doc).require_grasp("batch")
+            g = parse_grasp(doc, base_dir=base_dir).require_grasp("batch")  # a mesh path: relative to GRASPS
         except SpecError as exc:
             raise SpecError(f"{where}: {exc}") from None
         return (g.positions, g.normals, tuple(c.model.value for c in g.contacts),
@@ -139,7 +139,7 @@ def read_grasps(path: str) -> list[tuple[np.ndarray, Any, tuple[str, ...], np.nd
                         doc = json.loads(line)
                     except json.JSONDecodeError as exc:
                         raise SpecError(f"{path}:{lineno}: not valid JSON: {exc.msg}") from None
-                    rows.append(_row_arrays(doc, f"{path}:{lineno}"))
+                    rows.append(_row_arrays(doc, f"{path}:{lineno}", p.parent))
             if not rows:
                 raise SpecError(f"{path}: contains no grasps")
             groups: dict[Any, list[int]] = {}
