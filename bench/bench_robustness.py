@@ -4,14 +4,17 @@ Everything is measured in this one process; the baseline is the paper-style bise
 (rho^U = 4, eps_rho = 1e-4, Table 1) run with graspkit's own Algorithm 1.  Printed:
 
 * Algorithm 1 (zeta*(4)): time per call, ratio to one bisection run, ratio to the issue's 20 ms target;
-* rho^s: direct (Brent, to 1e-9 relative) and bisection (to 1e-4, and to 1e-9: equal accuracy),
-  their evaluations of Algorithm 1 and time ratios; ratio to the 100 ms target;
-* the rho^s-kappa curve of N points (default 40; --points N), ratio to the 3 s target;
-* zeta*(3) from 20 seeds: the spread (the global optimum must be the same to 1e-8).
+* rho^s by the structural direct method (``method="direct"``, barrier gap <= 4e-9, no bisection):
+  value, error against the exact 2.5, time (best and median of --repeat runs), the ratio
+  bisection / direct, ratio to the 100 ms target; the bisection to 4e-9 (equal accuracy) and Brent's
+  root finding on zeta* (the former direct method) for reference;
+* the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
+  the 3 s target;
+* zeta*(3) and rho^s from 20 seeds: the spreads (must be <= 1e-8).
 
-Example 2 (the pipe, curved surfaces) is not supported for rho > 0 yet and is reported as such.
+Timings are wall-clock on a possibly shared machine; CPU times are printed beside them.
 
-Run:  /tmp/venv/bin/python bench/bench_robustness.py [--points N]
+Run:  /tmp/venv/bin/python bench/bench_robustness.py [--points N] [--repeat R] [--quick]
 """
 
 from __future__ import annotations
@@ -29,42 +32,58 @@ EX = Path(__file__).resolve().parents[1] / "examples"
 
 
 def timed(f, repeat=1):
-    best = np.inf
+    walls, cpus = [], []
     out = None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = f()
-        best = min(best, time.perf_counter() - t)
-    return out, best
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return out, min(walls), float(np.median(walls)), min(cpus)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=40)
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--quick", action="store_true", help="skip the equal-accuracy bisection and Brent")
     args = ap.parse_args()
     gf = load_grasp_file(EX / "wedge.yaml")
 
-    bis, t_bis = timed(lambda: rho_s(gf, method="bisection", upper=4.0))
-    print(f"baseline  bisection rho^s (eps_rho = 1e-4): {bis.rho_s:.6f}  {bis.evaluations} runs of Alg. 1  {t_bis:.3f} s")
+    bis, t_bis, _, c_bis = timed(lambda: rho_s(gf, method="bisection", upper=4.0))
+    print(f"baseline  bisection rho^s (eps_rho = 1e-4): {bis.rho_s:.6f}  {bis.evaluations} runs of Alg. 1  "
+          f"{t_bis:.3f} s (cpu {c_bis:.3f} s)")
 
-    z, t1 = timed(lambda: zeta_star(gf, 4.0), repeat=3)
-    print(f"Alg. 1    zeta*(4) = {z.zeta_star:.6e}  {t1 * 1e3:.1f} ms   ratio to bisection {t1 / t_bis:.4f}   "
-          f"ratio to 20 ms target {t1 / 0.020:.1f}  (paper 1.02 s)")
+    z, t1, _, c1 = timed(lambda: zeta_star(gf, 4.0), repeat=3)
+    print(f"Alg. 1    zeta*(4) = {z.zeta_star:.6e}  {t1 * 1e3:.1f} ms (cpu {c1 * 1e3:.1f})   ratio to bisection "
+          f"{t1 / t_bis:.4f}   ratio to 20 ms target {t1 / 0.020:.2f}  (paper 1.02 s)")
 
-    d, t_d = timed(lambda: rho_s(gf, method="direct", upper=4.0))
-    print(f"direct    rho^s = {d.rho_s:.10f}  {d.evaluations} runs  {t_d:.3f} s   "
-          f"bisection/direct time ratio {t_bis / t_d:.2f}   ratio to 100 ms target {t_d / 0.1:.1f}  (paper 13.84 s)")
-    be, t_be = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
-    print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs  {t_be:.3f} s   "
-          f"bisection/direct time ratio {t_be / t_d:.2f}  (target >= 10)")
+    d, t_d, m_d, c_d = timed(lambda: rho_s(gf, method="direct", upper=4.0), repeat=args.repeat)
+    print(f"direct    rho^s = {d.rho_s:.10f}  |rho^s - 2.5| = {abs(d.rho_s - 2.5):.1e}  gap {d.gap:.1e}  "
+          f"certificate min zeta/scale = {d.certificate:.1e}  ({d.method}, {d.solves} SOCPs)")
+    print(f"          time best {t_d * 1e3:.1f} ms, median {m_d * 1e3:.1f} ms (cpu {c_d * 1e3:.1f} ms)   "
+          f"bisection/direct time ratio {t_bis / t_d:.1f} (median {t_bis / m_d:.1f}; target >= 10)   "
+          f"ratio to 100 ms target {t_d / 0.1:.2f}  (paper 13.84 s)")
+    print(f"          agreement with the bisection: |direct - bisection| = {abs(d.rho_s - bis.rho_s):.1e} "
+          f"(bisection tolerance 1e-4)")
+    if not args.quick:
+        be, t_be, _, _ = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
+        print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs  {t_be:.3f} s   "
+              f"bisection/direct time ratio {t_be / t_d:.1f}")
+        br, t_br, _, _ = timed(lambda: rho_s(gf, method="brent", upper=4.0))
+        print(f"brent     rho^s = {br.rho_s:.10f}  {br.evaluations} runs  {t_br:.3f} s   brent/direct {t_br / t_d:.1f}")
 
-    c, t_c = timed(lambda: rho_s_curve(gf, 20.0, args.points, upper=4.0))
-    print(f"curve     {args.points} points + limit: {t_c:.2f} s   ratio to bisection {t_c / t_bis:.2f}   "
-          f"ratio to 3 s target {t_c / 3.0:.1f}   limit {c.rho_s_limit:.6f} (form closure {c.form_closure})")
+    c, t_c, _, c_c = timed(lambda: rho_s_curve(gf, 20.0, args.points, upper=4.0))
+    mono = bool(np.all(np.diff(c.rho_s) <= 1e-8))
+    print(f"curve     {args.points} points + limit: {t_c:.2f} s (cpu {c_c:.2f} s)   ratio to bisection {t_c / t_bis:.2f}   "
+          f"ratio to 3 s target {t_c / 3.0:.2f}   limit {c.rho_s_limit:.6f} (form closure {c.form_closure}), "
+          f"non-increasing {mono}")
 
     vals = [zeta_star(gf, 3.0, seed=s).zeta_star for s in range(20)]
     print(f"20 seeds  zeta*(3): spread {max(vals) - min(vals):.2e} (must be <= 1e-8), value {vals[0]:.8e}")
-    print("Example 2 (pipe): curved-surface regions not supported for rho > 0 -- no timing")
+    rs = [rho_s(gf, upper=4.0, seed=s).rho_s for s in range(20)]
+    print(f"20 seeds  rho^s (direct): spread {max(rs) - min(rs):.2e} (deterministic sample), value {rs[0]:.10f}")
+    print("Example 2 (pipe, curved surfaces): method='direct' falls back to Brent there -- not timed here")
 
 
 if __name__ == "__main__":

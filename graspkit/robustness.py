@@ -7,9 +7,12 @@ region :math:`R_i = S\cap \bar B(r_{0i}, \rho)` (eq. 11, :mod:`graspkit.contact_
   :math:`\zeta^*(\rho,\kappa) = \max_{\|u\|=1,\ r_i\in R_i} \min_i \zeta_i(u, r_i)`; the grasp is
   force-closure for every placement of the contacts in their regions iff :math:`\zeta^* < 0`.
 * :func:`rho_s` -- Algorithm 2: the supremum :math:`\rho^s` of the radii that keep force closure, by the
-  paper's bisection (``method="bisection"``, with its table of iterations, Tables 1-2) or by a
-  root finder (``method="direct"``, Brent's method on the continuous non-decreasing
-  :math:`\zeta^*(\rho)`, Remark 3), which needs far fewer evaluations of Algorithm 1.
+  paper's bisection (``method="bisection"``, with its table of iterations, Tables 1-2), by a
+  structural direct method without bisection (``method="direct"``, planar faces:
+  :math:`\rho^s = \min_{\hat\varphi\in S^2} v(\hat\varphi)`, :math:`v` a second-order-cone program per
+  rotation direction, :mod:`graspkit._rho_s_structural`), or by a root finder (``method="brent"``,
+  Brent's method on the continuous non-decreasing :math:`\zeta^*(\rho)`, Remark 3; also what
+  ``"direct"`` falls back to when a region is curved).
 * :func:`rho_s_curve` -- Algorithm 3: :math:`\rho^s` over a grid of :math:`\kappa`, and the limit
   :math:`\kappa\to\infty` computed directly on the frictionless grasp (form closure, Remark 4).
 
@@ -33,6 +36,20 @@ optimum at the nominal positions), then an ascent from the best distinct candida
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
 :math:`\min_i g_i`, and its fixed points are KKT points of eq. (40).
 
+Curved regions (cylinder, torus section).  The normal turns with ``r`` and :math:`\zeta_i` is not
+concave in ``r``: :func:`graspkit._curved_margins.curved_margins` maximises it over the region
+parametrised exactly in the surface parameters (a deterministic grid with the boundary curve, then
+zooming grids on the boundary and Newton polishes inside, including the zero-slip points where the
+cone's kink is).  The screening of the sphere sample uses the grid values only (a lower bound); on
+curved regions it also includes rotations about the lines through two region points (they leave two
+contacts at rest, the configurations where :math:`\zeta^*` crosses 0).  The alternation stalls on
+curved regions (the fixed-contact step misses the curvature the moving contacts add to :math:`g_i`):
+when it slows down, :func:`graspkit._curved_margins.kkt_newton` solves the joint first-order
+conditions in ``u`` and the worst positions (a hard contact at the apex of its cone modelled by its
+subgradient), and the result is kept only if the exact inner maximisation confirms the gain.  The
+optimal motions of earlier runs on the same problem (other radii: Algorithms 2-3) are polished again
+as extra starts (continuation in :math:`\rho`).
+
 Frames and units
 ----------------
 ``u = [epsilon; phi]`` mixes a translation (length) with a rotation (rad): :math:`\zeta^*` and ``u*`` depend
@@ -41,9 +58,18 @@ on the frame origin and unit (as in :mod:`graspkit.closure`); the verdict and :m
 
 Scope
 -----
-Spatial grasps on planar faces (polyhedra, plane patches, or bare grasps: unbounded planes).  Regions
-on curved surfaces (cylinders, tori) are refused with a :class:`~graspkit.errors.SpecError` for
-:math:`\rho > 0` (at :math:`\rho = 0` only the nominal contacts matter and any object works).
+Spatial grasps on planar faces (polyhedra, plane patches, or bare grasps: unbounded planes) and on
+curved primitive surfaces (cylinders, torus sections; for :math:`\rho` below the tube diameter, and
+on a torus below :math:`2(R - r)`, else a :class:`~graspkit.errors.SpecError`).  On curved regions
+the worst-case ``offsets`` are surface-parameter offsets (see :class:`RobustnessResult`).  Known
+limit: on the pipe of paper 003 the optimum near :math:`\rho^s` (:math:`|\zeta^*| \lesssim 10^{-3}`)
+has two contacts almost at rest (one at the apex of its cone), in a basin so narrow that one run of
+Algorithm 1 from the sphere sample misses it for :math:`\rho \in [1.8875, 1.8926]` (it returns a
+local maximum up to 4.8e-4 lower, and the wrong verdict just above :math:`\rho^s = 1.88795`).
+Algorithms 2-3 reach it by the continuation above (and reproduce Table 2); :func:`zeta_star` reruns
+after a short continuation from :math:`1.005\rho .. 1.04\rho` when :math:`|\zeta^*| \le 10^{-4}`
+times the scale (values there are then within about 2e-6 of the maximum, not to rounding: the
+Newton step does not converge at that nearly degenerate optimum).
 
 References
 ----------
@@ -61,6 +87,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ._barrier import maximize_on_sphere
+from ._curved_margins import curved_margins, kkt_newton, make_patch
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -99,20 +126,41 @@ class _Problem:
     mu: np.ndarray
     mu_s: np.ndarray
     scale: float
+    # curved regions (cylinder, torus): the SurfaceRegion of each such contact, None for planar ones;
+    # their per-radius grids (graspkit._curved_margins.CurvedPatch) are cached in ``patches``
+    surface_regions: tuple = ()
+    patches: dict = dataclasses.field(default_factory=dict, repr=False)
+    # curved regions: the optimal motions of earlier runs of Algorithm 1 on this problem (other radii),
+    # polished again as extra candidates (a continuation in rho for Algorithms 2-3)
+    warm: list = dataclasses.field(default_factory=list, repr=False)
+
+    @property
+    def curved(self) -> tuple[int, ...]:
+        """Indices of the contacts on curved surfaces (normal varying over the region)."""
+        return tuple(i for i, r in enumerate(self.surface_regions) if r is not None)
+
+
+def _patch(P: _Problem, i: int, rho: float):
+    key = (i, float(rho))
+    pa = P.patches.get(key)
+    if pa is None:
+        pa = P.patches[key] = make_patch(P.surface_regions[i], rho)
+    return pa
 
 
 def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | None = None) -> _Problem:
     regions = list(regions)
-    for i, reg in enumerate(regions):
-        if isinstance(reg, SurfaceRegion) and rho == 0.0:  # rho = 0: only the nominal point matters
-            regions[i] = PlanarRegion(reg.center, grasp.contacts[i].frame(), reg.rho_U)
-        elif isinstance(reg, SurfaceRegion):
-            raise SpecError(
-                f"contacts[{i}]: regions on curved surfaces ({type(reg.surface).__name__}) are not supported yet; "
-                "only planar faces"
-            )
+    surf = tuple(reg if isinstance(reg, SurfaceRegion) else None for reg in regions)
+    if rho is not None and rho > 0.0:
+        for i, reg in enumerate(surf):
+            if reg is not None:
+                try:
+                    make_patch(reg, rho, boundary=4, interior=1)  # refuses radii that wrap round a tube
+                except SpecError as exc:
+                    raise SpecError(f"contacts[{i}]: {exc}") from None
     g = grasp.reduced(kappa)
-    fr = np.array([reg.frame for reg in regions])
+    # the frame at the nominal point (on a curved surface it varies over the region)
+    fr = np.array([grasp.contacts[i].frame() if s is not None else reg.frame for i, (reg, s) in enumerate(zip(regions, surf))])
     terms = wrench_terms(g)
     return _Problem(
         grasp=g,
@@ -125,6 +173,7 @@ def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | No
         mu=np.array([c.mu for c in g.contacts]),
         mu_s=np.array([c.mu_spin for c in g.contacts]),
         scale=terms.scale,
+        surface_regions=surf,
     )
 
 
@@ -173,7 +222,23 @@ def _values(P: _Problem, C, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
     return dn - F
 
 
-def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iters: int = 42):
+def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iters: int = 42, accurate: bool = True):
+    """g_i(u) = max over R_i of zeta_i(u, r), all contacts: ((N, m), (N, m, 2)).
+
+    The second array holds, for a planar contact, the in-plane offset x of the maximiser
+    r = r0 + x1 o + x2 t; for a curved contact, the offset of its surface parameters from the
+    nominal ones (see :func:`_curved_margins`).  ``accurate=False`` screens curved regions on their
+    grid only (a lower bound of g_i; planar faces are always exact)."""
+    G, X = _planar_margins(P, u, rho, grid, golden_iters)
+    if rho > 0.0:
+        for i in P.curved:
+            g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=accurate)
+            G[:, i] = g
+            X[:, i] = p - P.surface_regions[i].params0
+    return G, X
+
+
+def _planar_margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iters: int = 42):
     """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x), all contacts: ((N, m), (N, m, 2)).
 
     Candidates: the circle (grid, then golden section about the best grid point), the maximiser of
@@ -247,23 +312,59 @@ def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iter
 
 
 def _positions(P: _Problem, x: np.ndarray) -> np.ndarray:
-    return P.r0 + x[:, 0:1] * P.o + x[:, 1:2] * P.t
+    """Points of the contacts at the offsets ``x`` (m, 2) returned by :func:`_margins`."""
+    pos = P.r0 + x[:, 0:1] * P.o + x[:, 1:2] * P.t
+    for i in P.curved:
+        reg = P.surface_regions[i]
+        pos[i] = reg.surface.point(reg.params0 + x[i])
+    return pos
 
 
-def _grasp_at(P: _Problem, pos: np.ndarray) -> Grasp:
-    cons = [dataclasses.replace(c, position=pos[i]) for i, c in enumerate(P.grasp.contacts)]
+def _normals(P: _Problem, x: np.ndarray) -> np.ndarray:
+    """Inward normals at the offsets ``x`` (m, 2): constant on a planar face."""
+    nrm = P.n.copy()
+    for i in P.curved:
+        reg = P.surface_regions[i]
+        nrm[i] = reg.surface.normal(reg.params0 + x[i])
+    return nrm
+
+
+def _grasp_at(P: _Problem, pos: np.ndarray, nrm: np.ndarray | None = None) -> Grasp:
+    """The grasp with its contacts moved to ``pos`` (and, on curved surfaces, turned to ``nrm``)."""
+    if nrm is None:
+        cons = [dataclasses.replace(c, position=pos[i]) for i, c in enumerate(P.grasp.contacts)]
+    else:
+        cons = [dataclasses.replace(c, position=pos[i], normal=nrm[i]) for i, c in enumerate(P.grasp.contacts)]
     return Grasp(cons, coincident_tol=0.0)
+
+
+#: Curved regions: the alternating ascent hands over to Newton's method (kkt_newton) once a step gains
+#: less than this (relative to the problem's scale).
+_NEWTON_GAIN = 1e-4
+#: ... and stops this many alternations after its last Newton attempt (a crawl towards a non-smooth
+#: point, typically a worse local maximum).
+_CRAWL_ITERS = 15
+#: zeta_star on curved regions: when |zeta*| <= _LADDER_BAND * scale, rerun after a continuation from
+#: the radii rho * f, f in _LADDER (the optimum near rho^s sits in a narrow basin, see Scope).
+_LADDER_BAND = 1e-4
+_LADDER = (1.04, 1.02, 1.01, 1.005)
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
     """Alternating ascent from u: worst positions, then the fixed-contact local maximum.
 
     Stops early when it reaches (within 1e-6) an end point of an earlier ascent in ``known``: from
-    there it would retrace that ascent, whose value is already recorded."""
+    there it would retrace that ascent, whose value is already recorded.  With curved regions the
+    alternation stalls short of the maximum (see :func:`graspkit._curved_margins.kkt_newton`): when
+    it stops or slows down, a Newton step on the joint first-order conditions takes over."""
     G, X = _margins(P, u[None], rho)
     val = float(G.min())
+    curved = bool(P.curved) and rho > 0.0
+    newton_left = 2
+    just_newton = False  # the last step was Newton's: retry it only after the alternation moved on
+    slow = since = 0
     for _ in range(max_iter):
-        terms = wrench_terms(_grasp_at(P, _positions(P, X[0])))
+        terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         un, _ = maximize_on_sphere(terms, u)
         Gn, Xn = _margins(P, un[None], rho)
         vn = float(Gn.min())
@@ -271,12 +372,87 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
             if vn > val:
                 u, val, G, X = un, vn, Gn, Xn
             break
-        if vn <= val + tol:
-            if vn > val:
-                u, val, G, X = un, vn, Gn, Xn
+        stop = vn <= val + tol
+        gain = vn - val
+        if vn > val:
+            u, val, G, X = un, vn, Gn, Xn
+        if curved and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
+            newton_left -= 1
+            got = _newton_step(P, u, val, G[0], X[0], rho)
+            if got is not None and got[1] > val + tol:
+                u, val, G, X = got
+                just_newton = True
+                continue
+        just_newton = just_newton and gain <= 1e-9 * P.scale
+        if stop:
             break
-        u, val, G, X = un, vn, Gn, Xn
+        # curved regions: the alternation can crawl towards a non-smooth point (a contact at the apex
+        # of its cone) that Newton cannot resolve; stop once it gains almost nothing
+        slow = slow + 1 if curved and gain <= 1e-9 * P.scale else 0
+        since = since + 1 if curved and newton_left == 0 else 0
+        if slow >= 4 or since > _CRAWL_ITERS:
+            break
     return u, val, G[0], X[0]
+
+
+def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
+    """:func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
+    the minimum of g; returns (u, value, G, X) after the exact inner maximisation, or None."""
+    geoms = [("curved", _patch(P, i, rho)) if P.surface_regions[i] is not None else ("planar", P.r0[i], P.n[i], P.o[i], P.t[i])
+             for i in range(len(P.r0))]
+    best = None
+    tried: list[tuple] = []
+    # active sets: the contacts within a band of the minimum; a contact whose worst position has a
+    # slip below kink_rtol (relative) is modelled at the apex of its cone (the alternation crawls
+    # towards such points, so a loose threshold first, then the smooth model)
+    for band in (1e-6, 1e-3):
+        act = tuple(int(i) for i in np.flatnonzero(g <= val + band * P.scale))
+        for kink_rtol in (1e-2, 1e-7):
+            if (act, kink_rtol) in tried:
+                continue
+            tried.append((act, kink_rtol))
+            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kink_rtol=kink_rtol)
+            if un is not None:
+                break
+        if un is None:
+            continue
+        Gn, Xn = _margins(P, un[None], rho)
+        vn = float(Gn.min())
+        if vn > val and (best is None or vn > best[1]):
+            best = (un, vn, Gn, Xn)
+            break
+    return best
+
+
+def _axis_seeds(P: _Problem, rho: float, points: int = 16) -> np.ndarray:
+    """Rotations about the lines through two region points (both signs), unit norm.
+
+    Such a motion leaves both points at rest (delta = 0, zeta = 0 there), so it is the natural
+    candidate where zeta* crosses 0; on the pipe of paper 003 the optimum near rho^s is within 1e-4
+    of one (C1 and C3 almost at rest) in a basin too narrow for the sphere sample to hit.  Points:
+    ``points`` on each region boundary and the centre."""
+    pts = []
+    for i in range(len(P.r0)):
+        if P.surface_regions[i] is not None:
+            pa = _patch(P, i, rho)
+            k = np.linspace(0, pa.n_boundary, points, endpoint=False).astype(int)
+            pts.append(np.vstack([pa.grid_pts[k], pa.r0[None]]))
+        else:
+            th = np.linspace(0, 2 * np.pi, points, endpoint=False)
+            pts.append(np.vstack([P.r0[i] + rho * (np.cos(th)[:, None] * P.o[i] + np.sin(th)[:, None] * P.t[i]), P.r0[i][None]]))
+    out = []
+    m = len(pts)
+    for i in range(m):
+        for j in range(i + 1, m):
+            a = np.repeat(pts[i], len(pts[j]), axis=0)
+            b = np.tile(pts[j], (len(pts[i]), 1))
+            phi = b - a
+            nrm = np.linalg.norm(phi, axis=1, keepdims=True)
+            phi = phi / np.where(nrm > 0, nrm, 1.0)
+            u = np.hstack([-np.cross(phi, a), phi])
+            out += [u, -u]
+    U = np.vstack(out)
+    return U / np.linalg.norm(U, axis=1, keepdims=True)
 
 
 def _sphere_sample(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -305,7 +481,13 @@ class RobustnessResult:
     worst_contacts : ndarray (m, 3)
         The worst-case positions :math:`r_i^*` (each contact's maximiser of :math:`\zeta_i(u^*, r)`).
     offsets : ndarray (m, 2)
-        Their in-face coordinates along ``(o_i, t_i)``.
+        Where they are in their regions: on a planar face the in-face coordinates along the
+        nominal ``(o_i, t_i)`` (:math:`r_i^* = r_{0i} + x_1 o_i + x_2 t_i`); on a curved surface
+        (cylinder, torus section) the offset of the surface parameters from the nominal ones,
+        :math:`r_i^* = S_i(p_{0i} + x)` (cylinder ``(theta, s)``, torus ``(phi, psi)``, as in
+        :mod:`graspkit.geometry.surfaces`).
+    worst_normals : ndarray (m, 3)
+        Inward normals at the worst-case positions (the nominal ones on planar faces).
     contact_margins : ndarray (m,)
         :math:`g_i(u^*) = \max_{R_i}\zeta_i(u^*, \cdot)`; ``binding`` lists the contacts within
         ``tolerance`` of the minimum.
@@ -326,6 +508,7 @@ class RobustnessResult:
     rho_U: float
     tolerance: float
     method: str = "sample+alternating-ascent"
+    worst_normals: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -335,6 +518,7 @@ class RobustnessResult:
             "motion": [float(v) for v in self.motion],
             "worst_contacts": self.worst_contacts.tolist(),
             "offsets": self.offsets.tolist(),
+            "worst_normals": None if self.worst_normals is None else self.worst_normals.tolist(),
             "contact_margins": [float(v) for v in self.contact_margins],
             "binding": list(self.binding),
             "rho": float(self.rho),
@@ -371,8 +555,10 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
     fc0 = force_closure(_grasp_at(P, P.r0), 1.0)  # P.grasp is already reduced
     pool.append(fc0.motion[None])
+    if P.curved and rho > 0.0:
+        pool.append(_axis_seeds(P, rho))
     U = np.vstack(pool)
-    G, _ = _margins(P, U, rho)
+    G, _ = _margins(P, U, rho, accurate=False)
     h = G.min(axis=1)
     order = np.argsort(-h)
     chosen: list[int] = []
@@ -383,12 +569,18 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
                 break
     best = None
     ends: list[np.ndarray] = []
-    for k in chosen:
-        u, val, g, x = _ascend(P, U[k], rho, max_iter, 1e-15 * P.scale, ends)
+    starts = [U[k] for k in chosen]
+    if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
+        starts = list(P.warm) + starts
+    for u0 in starts:
+        u, val, g, x = _ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends)
         ends.append(u)
         if best is None or val > best[1]:
             best = (u, val, g, x)
     u, val, g, x = best  # type: ignore[misc]
+    if P.curved and rho > 0.0 and all(float(u @ w) < math.cos(1e-3) for w in P.warm):
+        P.warm.append(u)
+        del P.warm[:-4]
     binding = tuple(int(i) for i in np.flatnonzero(g <= val + max(tol, 1e-7 * abs(val))))
     return RobustnessResult(
         zeta_star=val,
@@ -396,6 +588,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         marginal=bool(abs(val) <= tol),
         motion=u,
         worst_contacts=_positions(P, x),
+        worst_normals=_normals(P, x),
         offsets=x,
         contact_margins=g,
         binding=binding,
@@ -454,8 +647,19 @@ def zeta_star(
     kappa = _check_kappa(kappa)
     rho = _check_rho(rho, rho_upper(regs))
     P = _problem(grasp, regs, kappa, rho)
-    res = _zeta(P, rho, seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish,
-                max_iter=max_iter, marginal_tol=marginal_tol)
+    kw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
+              marginal_tol=marginal_tol)
+    res = _zeta(P, rho, **kw)
+    if P.curved and rho > 0.0 and abs(res.zeta_star) <= _LADDER_BAND * P.scale:
+        # near the verdict's boundary on curved regions: a short continuation from slightly larger
+        # radii (their optima are polished again as starts, see _zeta), keeping the better answer
+        rU = rho_upper(regs)
+        for f in _LADDER:
+            if rho * f <= rU:
+                _zeta(P, rho * f, **kw)
+        again = _zeta(P, rho, **kw)
+        if again.zeta_star > res.zeta_star:
+            res = again
     return dataclasses.replace(res, kappa=kappa)
 
 
@@ -473,7 +677,8 @@ class RhoSResult:
         not force-closure).
     kappa : float
     method : str
-        ``"bisection"`` or ``"direct"``.
+        ``"bisection"``, ``"direct"`` (the structural method) or ``"brent"`` (also when ``"direct"``
+        was asked for a grasp with curved regions).
     upper : float
         Upper end of the search (``rho_U`` unless given).
     limited_by_rho_U : bool
@@ -481,12 +686,37 @@ class RhoSResult:
         answer is ``upper`` (Algorithm 2, step 2).
     table : tuple of dict
         The iterations: ``loop``, ``rho1``, ``rho2``, ``rho``, ``zeta`` for the bisection (as Tables
-        1-2, steps 3-5 only); ``loop``, ``rho``, ``zeta`` of every evaluation for the direct method.
+        1-2, steps 3-5 only); ``loop``, ``rho``, ``zeta`` of every evaluation for Brent's method;
+        empty for the structural method (see ``candidates``).
     evaluations : int
-        Runs of Algorithm 1 (including steps 1 and 2).
+        Runs of Algorithm 1 (including steps 1 and 2); the structural method runs only the
+        force-closure test of the nominal grasp (counted as 1).
     bracket : (float, float)
         Bisection: the final ``(rho1, rho2)`` with :math:`\zeta^*(\rho_1) < 0 \le \zeta^*(\rho_2)`;
-        direct: ``rho_s -+ tol_rho`` (Brent's guarantee).
+        Brent: ``rho_s -+ tol_rho``; structural: ``(rho_s - gap, rho_s)``, the interval holding
+        :math:`v(\hat\varphi)` at the returned direction (the upper end is attained by ``motion``
+        and ``worst_contacts``).
+    motion : ndarray (6,) or None
+        Structural method: a unit consistent motion ``[epsilon; phi]`` (frame of the grasp) at
+        :math:`\rho^s`: :math:`\zeta_i(u, r_i^*) \ge 0` for every contact.
+    worst_contacts : ndarray (m, 3) or None
+        Structural method: the contact positions :math:`r_i^*`, each within ``rho_s`` of its nominal
+        point on its face, at which ``motion`` is consistent (the grasp there is not force-closure).
+    offsets : ndarray (m, 2) or None
+        Their in-face coordinates along ``(o_i, t_i)``.
+    certificate : float
+        Structural method: :math:`\min_i \zeta_i(u, r_i^*) / \mathrm{scale}`, evaluated by
+        :func:`_values` independently of the solver (``>= -1e-9`` expected: the motion is consistent
+        up to rounding); ``nan`` otherwise.
+    gap : float
+        Structural method: bound on ``rho_s - v(phi)`` at the returned direction (barrier gap).
+    candidates : tuple of dict
+        Structural method: ``phi`` and ``rho`` (= v) of the refined local minima, best first.
+    solves : int
+        Structural method: directions for which the convex problem was solved.
+    note : str
+        Why ``"direct"`` was answered by Brent's method (curved regions, or the structural local
+        refinement did not converge), else empty.
     """
 
     rho_s: float
@@ -498,9 +728,17 @@ class RhoSResult:
     evaluations: int
     bracket: tuple[float, float]
     rho_U: float
+    motion: np.ndarray | None = None
+    worst_contacts: np.ndarray | None = None
+    offsets: np.ndarray | None = None
+    certificate: float = math.nan
+    gap: float = math.nan
+    candidates: tuple[dict[str, Any], ...] = ()
+    solves: int = 0
+    note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d = {
             "rho_s": float(self.rho_s),
             "kappa": float(self.kappa),
             "method": self.method,
@@ -511,9 +749,68 @@ class RhoSResult:
             "bracket": [float(self.bracket[0]), float(self.bracket[1])],
             "rho_U": float(self.rho_U) if math.isfinite(self.rho_U) else None,
         }
+        if self.note:
+            d["note"] = self.note
+        if self.motion is not None:
+            d.update({
+                "motion": [float(v) for v in self.motion],
+                "worst_contacts": np.asarray(self.worst_contacts).tolist(),
+                "offsets": np.asarray(self.offsets).tolist(),
+                "certificate": float(self.certificate),
+                "gap": float(self.gap),
+                "candidates": [{"phi": [float(v) for v in c["phi"]], "rho": float(c["rho"])} for c in self.candidates],
+                "solves": int(self.solves),
+            })
+        return d
 
 
-def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float) -> RhoSResult:
+def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int) -> RhoSResult:
+    """The structural direct method on planar faces (see :mod:`graspkit._rho_s_structural`); ``note``
+    is set when the joint local solve of its best candidate did not converge."""
+    from . import _rho_s_structural as st
+
+    rho_U = rho_upper(P.regions)
+    # the nominal grasp (P.grasp is already reduced); the verdict is certified by its bracket, the
+    # extra random local searches only matter for the value of zeta*(0)
+    fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+    if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
+        return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
+    D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    tau_min = min(1e-6, max(1e-13, tol_rho / (2.0 * D.nu * D.L)))
+    cap = 1.05 * upper / D.L
+    res = st.search(D, cap, samples=sphere_samples, n_local=n_local, tau_min=tau_min)
+    note = "" if res.refined else "direct: the local refinement of the best rotation did not converge"
+    if not math.isfinite(res.value) or res.value > upper:
+        return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=res.solves, note=note)
+    u = np.concatenate([res.eps, res.phi])
+    u = u / np.linalg.norm(u)
+    x = res.x
+    z = _values(P, _coefficients(P, u[None]), x[None, :, 0], x[None, :, 1])[0]
+    cert = float(z.min() / P.scale)
+    cands = tuple({"phi": c[0], "rho": c[1]} for c in res.candidates)
+    return RhoSResult(res.value, 1.0, "direct", upper, False, (), 1, (res.value - res.gap, res.value), rho_U,
+                      motion=u, worst_contacts=_positions(P, x), offsets=x, certificate=cert, gap=res.gap,
+                      candidates=cands, solves=res.solves, note=note)
+
+
+def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
+           sphere_samples: int = 300, n_local: int = 4) -> RhoSResult:
+    note = ""
+    if method == "direct":
+        if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
+            res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local)
+            if not res.note:
+                return res
+            # not converged: the structural value is still attained (an upper bound of rho^s); Brent's
+            # value is one too when Algorithm 1 misses a consistent motion -- keep the smaller
+            b = _rho_s(P, "brent", upper, tol_rho, zkw, zero_rtol)
+            if res.rho_s < b.rho_s - max(tol_rho, res.gap if math.isfinite(res.gap) else 0.0):
+                return dataclasses.replace(res, note=res.note + f"; Brent's method gave the larger {b.rho_s:.10g} "
+                                           "(Algorithm 1 missed the consistent motion returned here)")
+            return dataclasses.replace(b, note=res.note + "; Brent's method used")
+        else:
+            note = "direct: curved regions (zeta_i not concave in the position); Brent's method used"
+        method = "brent"
     evals = 0
     rho_U = rho_upper(P.regions)
 
@@ -525,10 +822,10 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
     ztol = zero_rtol * P.scale
     z0 = Z(0.0)
     if z0 >= -ztol:
-        return RhoSResult(0.0, 1.0, method, upper, False, (), evals, (0.0, 0.0), rho_U)
+        return RhoSResult(0.0, 1.0, method, upper, False, (), evals, (0.0, 0.0), rho_U, note=note)
     zu = Z(upper)
     if zu < -ztol:
-        return RhoSResult(upper, 1.0, method, upper, True, (), evals, (upper, upper), rho_U)
+        return RhoSResult(upper, 1.0, method, upper, True, (), evals, (upper, upper), rho_U, note=note)
     table: list[dict[str, float]] = []
     if method == "bisection":
         r1, r2 = 0.0, upper
@@ -544,7 +841,7 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
                 r2 = r
         return RhoSResult(0.5 * (r1 + r2), 1.0, method, upper, False, tuple(table), evals, (r1, r2), rho_U)
 
-    # direct: Brent's method on the continuous non-decreasing zeta*(rho), bracket [0, upper]
+    # brent: Brent's method on the continuous non-decreasing zeta*(rho), bracket [0, upper]
     from scipy.optimize import brentq
 
     def F(r: float) -> float:
@@ -553,7 +850,8 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
         return z
 
     r = brentq(F, 0.0, upper, xtol=tol_rho, rtol=4 * np.finfo(float).eps)
-    return RhoSResult(float(r), 1.0, method, upper, False, tuple(table), evals, (float(r) - tol_rho, float(r) + tol_rho), rho_U)
+    return RhoSResult(float(r), 1.0, method, upper, False, tuple(table), evals, (float(r) - tol_rho, float(r) + tol_rho), rho_U,
+                      note=note)
 
 
 def rho_s(
@@ -571,6 +869,8 @@ def rho_s(
     max_iter: int = 200,
     marginal_tol: float = 1e-9,
     zero_rtol: float = 1e-12,
+    sphere_samples: int = 300,
+    n_local: int = 4,
 ) -> RhoSResult:
     r"""Algorithm 2: :math:`\rho^s(\kappa)`, the supremum of the radii that keep force closure.
 
@@ -578,19 +878,38 @@ def rho_s(
     ----------
     source : GraspFile or Grasp
     kappa : float, default 1
-    method : {"direct", "bisection"}
+    method : {"direct", "bisection", "brent"}
         ``"bisection"``: the paper's steps 1-5, halving ``[rho1, rho2]`` until
         ``rho2 - rho1 <= tol_rho`` and returning the midpoint (its table matches Tables 1-2).
-        ``"direct"``: Brent's method on :math:`\zeta^*(\rho)` (continuous and non-decreasing,
+        ``"direct"`` (every region on a planar face): no bisection and no run of Algorithm 1 beyond
+        the nominal force-closure test.  For a unit rotation direction :math:`\hat\varphi` the
+        smallest radius admitting a consistent motion with that rotation,
+        :math:`v(\hat\varphi) = \min t` s.t. :math:`\|x_i\|\le t`, :math:`\zeta_i(\varepsilon,
+        \hat\varphi, x_i)\ge 0`, is a second-order-cone program (every :math:`\zeta_i` is jointly
+        concave in :math:`(\varepsilon, x_i)` on a face), and :math:`\rho^s = \min_{S^2} v` when the
+        nominal grasp is force-closure (pure translations do not see the positions on planar faces).
+        :math:`v` is solved for a deterministic Fibonacci sample of ``sphere_samples`` directions by
+        a batched barrier method, the best ``n_local`` local minima are refined by a joint local
+        solve over the rotation too, and :math:`v` is re-solved at the result to ``tol_rho``.  The
+        answer is attained (``motion``, ``worst_contacts``, checked in ``certificate``), so it is
+        never above the true :math:`\rho^s` by more than rounding; that it is the global minimum
+        rests on the sample (not certified).  With a curved region it falls back to ``"brent"``;
+        when the local refinement of its best direction does not converge (degenerate directions,
+        where a contact must sit on the rotation axis) it also runs ``"brent"`` and returns the
+        smaller of the two values (both are then only upper bounds), saying so in ``note``.
+        ``"brent"``: Brent's method on :math:`\zeta^*(\rho)` (continuous and non-decreasing,
         Remark 2, so the sign change in ``[0, upper]`` is unique unless :math:`\zeta^*` has a zero
         plateau), to ``tol_rho``; the table lists every evaluation.
     upper : float, optional
         Upper end of the search; default ``rho_U`` (must be finite: give it for a bare grasp).
     tol_rho : float, optional
         Termination tolerance on rho: default 1e-4 for bisection (the paper's) and
-        ``1e-9 * upper`` for the direct method.
+        ``1e-9 * upper`` for the direct and Brent methods (for ``"direct"`` the bound on the barrier
+        gap of the final convex solve, floored at ``2e-13 nu L``, ``L`` the grasp's size).
     seed, samples, random_starts, n_polish, max_iter, marginal_tol
-        As :func:`zeta_star`.
+        As :func:`zeta_star` (Algorithm 1: bisection, Brent).
+    sphere_samples, n_local : int, default 300, 4
+        ``"direct"``: size of the sample of rotation directions and number of local minima refined.
     zero_rtol : float, default 1e-12
         The zero test of steps 1, 2 and 4: :math:`\zeta^*(\rho)` counts as < 0 (force-closure) when it
         is below ``-zero_rtol * scale`` (``scale`` = the largest contact normal wrench).  In Example 1
@@ -603,8 +922,8 @@ def rho_s(
     """
     grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
-    if method not in ("direct", "bisection"):
-        raise SpecError(f"method: must be 'direct' or 'bisection', got {method!r}")
+    if method not in ("direct", "bisection", "brent"):
+        raise SpecError(f"method: must be 'direct', 'bisection' or 'brent', got {method!r}")
     rU = rho_upper(regs)
     up = rU if upper is None else _check_rho(check_positive(upper, "upper"), rU)
     if not math.isfinite(up):
@@ -613,7 +932,7 @@ def rho_s(
     P = _problem(grasp, regs, kappa)
     zkw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
                marginal_tol=marginal_tol)
-    res = _rho_s(P, method, up, tr, zkw, zero_rtol)
+    res = _rho_s(P, method, up, tr, zkw, zero_rtol, int(sphere_samples), int(n_local))
     return dataclasses.replace(res, kappa=kappa)
 
 

@@ -34,7 +34,9 @@ def test_rho_s_and_text(capsys):
     # rho^s = the upper end and says so (rho^s = 2.5 itself is checked through --curve below)
     doc = run_json(capsys, WEDGE, "--rho-s", "--upper", "2")
     assert doc["rho_s"] == 2.0 and doc["limited_by_rho_U"] is True
-    assert doc["evaluations"] == 2
+    # the structural direct method runs only the nominal force-closure test (Brent's and the
+    # bisection run Algorithm 1 at rho = 0 and at the upper end: 2)
+    assert doc["evaluations"] == 1 and doc["method"] == "direct"
     assert main(["robustness", WEDGE, "--rho", "0"]) == 0
     out = capsys.readouterr().out
     assert "force-closure" in out and "-6.169787e-02" in out
@@ -56,8 +58,9 @@ def test_bad_input_exit_2(capsys):
         assert main(["robustness", WEDGE, *argv]) == 2, argv
         err = capsys.readouterr().err
         assert err.startswith("graspkit: error:") and len(err.strip().splitlines()) == 1, err
-    assert main(["robustness", str(EXAMPLES / "pipe.yaml"), "--rho", "1"]) == 2
-    assert "curved surfaces" in capsys.readouterr().err
+    # curved regions: rho beyond the pipe's rho_U (10, the distance to the cylinders' ends) is refused
+    assert main(["robustness", str(EXAMPLES / "pipe.yaml"), "--rho", "11"]) == 2
+    assert "rho: must be <= rho_U" in capsys.readouterr().err
     # the whole program (console entry, no traceback)
     p = subprocess.run([sys.executable, "-m", "graspkit", "robustness", WEDGE, "--rho", "9"], capture_output=True, text=True)
     assert p.returncode == 2 and "Traceback" not in p.stderr

@@ -210,5 +210,4 @@ def test_example2_pipe_rho0_and_regions():
     for reg in regs:  # region boundaries on the curved surfaces are at distance rho from r0
         ring = region_outline(reg, 3.0)
         assert np.allclose(np.linalg.norm(ring - reg.center, axis=1), 3.0, atol=1e-9)
-    with pytest.raises(ValueError, match="curved surfaces"):
-        zeta_star(gf, 3.0)
+    # rho > 0 on these curved regions: tests/test_robustness_pipe.py

@@ -1,7 +1,8 @@
 """``graspkit robustness FILE``: force closure under friction and position uncertainty (paper 003).
 
 * ``--rho R [--kappa K]``: Algorithm 1, zeta*(rho, kappa), verdict, motion u*, worst contacts;
-* ``--rho-s [--kappa K] [--method direct|bisection]``: Algorithm 2, rho^s (and the bisection table);
+* ``--rho-s [--kappa K] [--method direct|bisection|brent]``: Algorithm 2, rho^s (and the bisection table;
+  ``direct`` is the structural method on planar faces, with the consistent motion and contacts at rho^s);
 * ``--curve [--kappa-max K] [--points N]``: Algorithm 3, the rho^s-kappa curve and its kappa -> inf
   limit (form closure); progress on stderr.
 """
@@ -24,7 +25,8 @@ def _configure(p: argparse.ArgumentParser) -> None:
     mode.add_argument("--rho-s", action="store_true", help="the largest radius keeping force closure (Algorithm 2)")
     mode.add_argument("--curve", action="store_true", help="the rho^s-kappa curve (Algorithm 3)")
     p.add_argument("--kappa", type=float, default=1.0, metavar="K", help="friction reduction rate >= 1 (default 1)")
-    p.add_argument("--method", choices=("direct", "bisection"), default="direct", help="Algorithm 2 method (default direct)")
+    p.add_argument("--method", choices=("direct", "bisection", "brent"), default="direct",
+                   help="Algorithm 2 method (default direct; brent: root finding on zeta*, also the fallback on curved surfaces)")
     p.add_argument("--upper", type=float, default=None, metavar="R", help="upper end of the rho^s search (default rho_U)")
     p.add_argument("--kappa-max", type=float, default=20.0, metavar="K", help="largest kappa of the curve (default 20)")
     p.add_argument("--points", type=int, default=40, metavar="N", help="points of the curve (default 40)")
@@ -63,8 +65,13 @@ def _run(args: argparse.Namespace) -> int:
         doc.update(res.to_dict())
         lines = [f"{gf.source}: rho^s = {res.rho_s:.6f} {units} (kappa = {args.kappa:g}, {res.method}, "
                  f"{res.evaluations} runs of Algorithm 1)"]
+        if res.motion is not None and not res.limited_by_rho_U:
+            lines.append("  u at rho^s = [" + ", ".join(f"{v:.6g}" for v in res.motion) + "]   [epsilon; phi]")
+            lines += [f"  r{i + 1} = [" + ", ".join(f"{v:.4f}" for v in r) + "]" for i, r in enumerate(res.worst_contacts)]
         if res.limited_by_rho_U:
             lines.append(f"  limited by rho_U = {res.upper:.6g}: still force-closure there")
+        if res.note:
+            lines.append(f"  note: {res.note}")
         if args.plot:
             import numpy as np
 

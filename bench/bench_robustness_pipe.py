@@ -1,0 +1,68 @@
+"""Algorithm 1 (and 2) of paper 003 on Example 2, the L-shaped pipe (curved contact regions).
+
+Everything is measured in this one process; ratios are against baselines run here:
+
+* baseline A: zeta*(0) of the pipe (rho = 0: the fixed-contact force-closure test plus the screening
+  sample, no curved regions);
+* baseline B: zeta*(4) of Example 1 (the wedge, planar faces).
+
+Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
+60 ms target (the paper took 1.52 s); the spread of zeta*(3) over 20 seeds; with --bisection, the
+paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2) and the Brent root (method="direct"), their
+numbers of Algorithm-1 runs and times (the paper took 24.81 s).
+
+Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from graspkit.robustness import rho_s, zeta_star
+from graspkit.spec import load_grasp_file
+
+EX = Path(__file__).resolve().parents[1] / "examples"
+
+
+def timed(f, repeat=1):
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t)
+    return out, best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--bisection", action="store_true")
+    args = ap.parse_args()
+    pipe = load_grasp_file(EX / "pipe.yaml")
+    wedge = load_grasp_file(EX / "wedge.yaml")
+    zeta_star(pipe, 3.0)  # warm up imports and caches
+
+    _, tA = timed(lambda: zeta_star(pipe, 0.0), args.repeat)
+    _, tB = timed(lambda: zeta_star(wedge, 4.0), args.repeat)
+    print(f"baseline A  pipe zeta*(0):  {tA * 1e3:7.1f} ms")
+    print(f"baseline B  wedge zeta*(4): {tB * 1e3:7.1f} ms")
+    z, t1 = timed(lambda: zeta_star(pipe, 3.0), args.repeat)
+    print(f"Alg. 1      pipe zeta*(3) = {z.zeta_star:.10f}: {t1 * 1e3:7.1f} ms   ratio to A {t1 / tA:.2f}   "
+          f"to B {t1 / tB:.2f}   to the 60 ms target {t1 / 0.060:.1f}   (paper 1.52 s)")
+    vals = [zeta_star(pipe, 3.0, seed=s).zeta_star for s in range(20)]
+    print(f"20 seeds    zeta*(3): spread {max(vals) - min(vals):.2e} (must be <= 1e-8)")
+    if args.bisection:
+        b, tb = timed(lambda: rho_s(pipe, method="bisection", upper=3.0))
+        print(f"bisection   rho^s = {b.rho_s:.6f}  bracket ({b.bracket[0]:.6f}, {b.bracket[1]:.6f})  "
+              f"{b.evaluations} runs of Alg. 1  {tb:.2f} s   ratio to A {tb / tA:.0f}   (paper 24.81 s)")
+        d, td = timed(lambda: rho_s(pipe, method="direct", upper=3.0))
+        print(f"direct      rho^s = {d.rho_s:.10f}  ({d.method})  {d.evaluations} runs  {td:.2f} s   "
+              f"bisection/direct {tb / td:.2f}")
+
+
+if __name__ == "__main__":
+    main()

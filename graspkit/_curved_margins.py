@@ -1,0 +1,626 @@
+r"""Inner maximisation of paper 003, eq. (40), on curved contact regions (cylinders, torus sections).
+
+For a fixed unit motion :math:`u = [\varepsilon; \varphi]` and one contact on a curved surface ``S``,
+
+.. math:: g_i(u) = \max_{r \in R_i} \zeta_i(u, r),\qquad R_i = S \cap \bar B(r_{0i}, \rho)\ \text{(eq. 11)},
+
+with :math:`\delta = \varepsilon + \varphi\times r` (eq. 12), the functional movement
+:math:`d = [n^T\delta,\ o^T\delta,\ t^T\delta,\ \varphi^T n]` in the frame at ``r`` (eqs. 3-5, 14) and
+:math:`\zeta_i` of Algorithm 1, step 2.  Only the normal ``n(r)`` enters: :math:`d_n = n^T\delta`,
+:math:`\sqrt{d_o^2 + d_t^2} = \|n\times\delta\|` (any tangent frame), :math:`d_s = \varphi^T n`.  The
+normal turns with ``r``, so :math:`\zeta_i` is no longer concave in ``r`` (on a planar face it is,
+see :mod:`graspkit.robustness`).
+
+Parametrisation of the region
+-----------------------------
+Both surfaces have the distance structure :math:`\|r(p) - r_0\|^2 = 4 a^2\sin^2(\Delta p_1/2) + w(p_1)
+\cdot h(\Delta p_2)`, ``p_1`` the angle round the tube (radius ``a``: the cylinder's radius, the
+torus's minor radius) and ``p_2`` the other parameter:
+
+* cylinder ``(theta, s)``: :math:`\|r - r_0\|^2 = 4R^2\sin^2(\Delta\theta/2) + \Delta s^2`;
+* torus ``(phi, psi)``: :math:`\|r - r_0\|^2 = 4r^2\sin^2(\Delta\phi/2) + 2B(\phi)\sin^2(\Delta\psi/2)`,
+  :math:`B(\phi) = 2(R + r\cos\phi)(R + r\cos\phi_0)`.
+
+So :math:`R_i = \{|\Delta p_1| \le P,\ |\Delta p_2| \le W(p_1)\}` exactly, with
+:math:`P = 2\arcsin(\rho/2a)` and a closed-form half-width ``W`` (zero at :math:`\Delta p_1 = \pm P`).
+With :math:`p_1 = p_{01} + P\alpha`, :math:`p_2 = p_{02} + W\beta` the unit square maps onto the
+region; the boundary (where the ball constraint binds) is the closed curve
+:math:`p_1 = p_{01} + P\cos\gamma`, :math:`p_2 = p_{02} + \operatorname{sgn}(\sin\gamma) W`, smooth in
+:math:`\gamma` (``W`` is evaluated as :math:`2a\sqrt{\sin(P\sin^2\frac\gamma2)\sin(P\cos^2\frac\gamma2)}`
+and its torus analogue, free of cancellation, so boundary points are on the sphere to rounding).
+Requires :math:`\rho < 2a` (the region does not wrap round the tube) and, on a torus,
+:math:`\rho < 2(R - r)`; larger radii raise :class:`~graspkit.errors.SpecError`.
+
+Maximisation
+------------
+1. A deterministic grid: ``boundary`` points equally spaced in :math:`\gamma` and an interior
+   ``interior x interior`` grid in :math:`(\alpha, \beta)`.
+2. Polish (``accurate=True``): zooming grids in :math:`\gamma` about the best two local maxima of the
+   boundary grid (no smoothness needed: the maximum may sit at a kink); from the best two interior grid points, a safeguarded Newton ascent on the smooth
+   :math:`\zeta_i` (finite-difference gradient and Hessian in scaled parameters, steps kept only when
+   they increase :math:`\zeta_i` inside the region), and a Newton solve of :math:`n\times\delta = 0`
+   (the points where the tangential movement vanishes: the kink of :math:`-\mu\|n\times\delta\|`, the
+   interior maximiser of a hard contact in the planar case).  Every candidate is a feasible point;
+   the best is returned, so the value is always attained.
+
+Soft linear contacts (SFCl) have further kink curves (:math:`\mu q = \mu_s|d_s|`, :math:`d_s = 0`) that
+the polish does not follow: an interior maximum on such a ridge is found to the accuracy of the
+smooth Newton ascent (typically 1e-6 relative), not to rounding.
+
+References
+----------
+Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (11), (12), (14), (40); section 6, Example 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SpecError
+
+__all__ = ["CurvedPatch", "make_patch", "zeta_values", "curved_margins", "zeta_grad_u", "kkt_newton"]
+
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two (3,) vectors (np.cross is slow on small arrays)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+@dataclass(frozen=True, eq=False)
+class CurvedPatch:
+    """The region ``S ∩ ball(r0, rho)`` of one contact on a cylinder or a torus section.
+
+    Attributes
+    ----------
+    kind : {"cylinder", "torus"}
+    p0 : ndarray (2,)
+        Surface parameters of the nominal contact.
+    r0 : ndarray (3,)
+        Nominal contact point ``surface.point(p0)``.
+    rho : float
+    P : float
+        Half-range of the tube angle ``p_1`` in the region.
+    scale : ndarray (2,)
+        ``(P, W(p_01))``: the extents of the region in its parameters (the unit of the scaled
+        parameters of the Newton polish).
+    """
+
+    kind: str
+    center: np.ndarray
+    axis: np.ndarray
+    x_axis: np.ndarray
+    y_axis: np.ndarray
+    big: float  # cylinder radius / torus major radius
+    small: float  # torus minor radius (0 for a cylinder)
+    p0: np.ndarray
+    r0: np.ndarray
+    rho: float
+    P: float
+    scale: np.ndarray
+    grid_p: np.ndarray  # (K, 2) parameters; the first n_boundary are on the boundary
+    grid_pts: np.ndarray  # (K, 3)
+    grid_nrm: np.ndarray  # (K, 3)
+    grid_gamma: np.ndarray  # (n_boundary,)
+    n_boundary: int
+
+    # -- surface evaluation (no validation: internal) ------------------------------------------
+
+    def frames(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points, inward normals and first tangents ``o`` at parameters ``p`` (..., 2)."""
+        a, b = p[..., 0:1], p[..., 1:2]
+        if self.kind == "cylinder":
+            ca, sa = np.cos(a), np.sin(a)
+            e = ca * self.x_axis + sa * self.y_axis
+            pts = self.center + b * self.axis + self.big * e
+            o = -sa * self.x_axis + ca * self.y_axis
+            return pts, -e, o
+        ca, sa = np.cos(a), np.sin(a)
+        w = np.cos(b) * self.x_axis + np.sin(b) * self.y_axis
+        pts = self.center + (self.big + self.small * ca) * w + (self.small * sa) * self.axis
+        n = -(ca * w + sa * self.axis)
+        o = -sa * w + ca * self.axis
+        return pts, n, o
+
+    def _tube(self) -> float:
+        return self.big if self.kind == "cylinder" else self.small
+
+    def dist2(self, p: np.ndarray) -> np.ndarray:
+        """``||r(p) - r0||^2`` without cancellation, shape (...)."""
+        d1 = p[..., 0] - self.p0[0]
+        d2 = p[..., 1] - self.p0[1]
+        a = self._tube()
+        first = (2.0 * a * np.sin(0.5 * d1)) ** 2
+        if self.kind == "cylinder":
+            return first + d2 * d2
+        B = 2.0 * (self.big + self.small * np.cos(p[..., 0])) * (self.big + self.small * math.cos(self.p0[0]))
+        return first + 2.0 * B * np.sin(0.5 * d2) ** 2
+
+    def _halfwidth(self, sh: np.ndarray, ch: np.ndarray, p1: np.ndarray) -> np.ndarray:
+        """W(p1) at p1 = p01 + P (ch - sh) (sh = (1 - alpha)/2, ch = (1 + alpha)/2)."""
+        a = self._tube()
+        rest = 4.0 * a * a * np.maximum(np.sin(self.P * sh) * np.sin(self.P * ch), 0.0)  # rho^2 - 4a^2 sin^2(dp1/2)
+        if self.kind == "cylinder":
+            return np.sqrt(rest)
+        B = 2.0 * (self.big + self.small * np.cos(p1)) * (self.big + self.small * math.cos(self.p0[0]))
+        return 2.0 * np.arcsin(np.minimum(np.sqrt(rest / (2.0 * B)), 1.0))
+
+    def boundary(self, gamma: np.ndarray) -> np.ndarray:
+        """Parameters of the boundary point at curve parameter ``gamma`` (...,) -> (..., 2)."""
+        sh, ch = np.sin(0.5 * gamma) ** 2, np.cos(0.5 * gamma) ** 2
+        p1 = self.p0[0] + self.P * np.cos(gamma)
+        W = self._halfwidth(sh, ch, p1)
+        return np.stack([p1, self.p0[1] + np.sign(np.sin(gamma)) * W], axis=-1)
+
+    def box(self, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+        """Parameters at square coordinates ``(alpha, beta)`` in [-1, 1]^2 -> (..., 2)."""
+        p1 = self.p0[0] + self.P * alpha
+        W = self._halfwidth(0.5 * (1.0 - alpha), 0.5 * (1.0 + alpha), p1)
+        return np.stack([p1, self.p0[1] + beta * W], axis=-1)
+
+    def contains(self, p: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
+        """Whether ``r(p)`` is in the closed ball (to ``rtol`` relative in the squared distance) and
+        ``|p_1 - p_01| <= pi`` (the same sheet of the tube)."""
+        return (self.dist2(p) <= self.rho**2 * (1.0 + rtol)) & (np.abs(p[..., 0] - self.p0[0]) <= math.pi)
+
+
+def make_patch(region, rho: float, boundary: int = 48, interior: int = 7) -> CurvedPatch:
+    """The :class:`CurvedPatch` of a :class:`~graspkit.contact_regions.SurfaceRegion` at radius ``rho``.
+
+    Parameters
+    ----------
+    region : SurfaceRegion
+        On a :class:`~graspkit.geometry.surfaces.Cylinder` or
+        :class:`~graspkit.geometry.surfaces.TorusSection`.
+    rho : float
+        Radius, ``> 0``.
+    boundary, interior : int
+        Grid sizes: points on the boundary curve, and the interior grid per side.
+
+    Raises
+    ------
+    SpecError
+        Another surface type, or ``rho`` so large that the region wraps round the tube.
+    """
+    surf = region.surface
+    name = type(surf).__name__
+    p0 = np.array(region.params0, dtype=float)
+    if name == "Cylinder":
+        kind, big, small, tube = "cylinder", float(surf.radius), 0.0, float(surf.radius)
+    elif name == "TorusSection":
+        kind, big, small, tube = "torus", float(surf.major_radius), float(surf.minor_radius), float(surf.minor_radius)
+        if rho >= 2.0 * (big - small):
+            raise SpecError(
+                f"rho: a region on a torus needs rho < 2 (R - r) = {2 * (big - small):.6g} (it would reach round "
+                f"the bend), got {rho!r}"
+            )
+    else:
+        raise SpecError(f"regions on {name} surfaces are not supported for rho > 0")
+    if rho >= 2.0 * tube:
+        raise SpecError(
+            f"rho: a region on a {kind} of tube radius {tube:.6g} needs rho < {2 * tube:.6g} (it would wrap round "
+            f"the tube), got {rho!r}"
+        )
+    P = 2.0 * math.asin(rho / (2.0 * tube))
+    proto = CurvedPatch(kind, np.asarray(surf.center, float), np.asarray(surf.axis, float),
+                        np.asarray(surf.x_axis, float), np.asarray(surf.y_axis, float), big, small, p0,
+                        np.zeros(3), float(rho), P, np.ones(2), np.zeros((0, 2)), np.zeros((0, 3)),
+                        np.zeros((0, 3)), np.zeros(0), 0)
+    r0 = proto.frames(p0)[0]
+    W0 = float(proto._halfwidth(np.array(0.5), np.array(0.5), np.array(p0[0])))
+    gam = np.linspace(0.0, 2.0 * np.pi, boundary, endpoint=False)
+    lv = np.linspace(-1.0, 1.0, interior + 2)[1:-1]
+    A, Bm = np.meshgrid(lv, lv, indexing="ij")
+    gp = np.vstack([proto.boundary(gam), proto.box(A.ravel(), Bm.ravel())])
+    pts, nrm, _ = proto.frames(gp)
+    return CurvedPatch(kind, proto.center, proto.axis, proto.x_axis, proto.y_axis, big, small, p0, r0, float(rho), P,
+                       np.array([P, W0]), gp, pts, nrm, gam, boundary)
+
+
+def zeta_values(eps: np.ndarray, phi: np.ndarray, pts: np.ndarray, nrm: np.ndarray, code: int, mu: float,
+                ms: float) -> np.ndarray:
+    r""":math:`\zeta_i` at points ``pts`` with inward normals ``nrm`` for motions ``[eps; phi]``.
+
+    ``eps``, ``phi``: (M, 3); ``pts``, ``nrm``: (K, 3) (shared) or (M, K, 3); returns (M, K).
+    ``code``: 0 frictionless, 1 hard, 2 soft elliptic, 3 soft linear (as in :mod:`graspkit.robustness`).
+    """
+    e, f = eps[:, None, :], phi[:, None, :]
+    d = e + _cross(f, pts)
+    dn = _dot(d, nrm)
+    if code == 0:
+        return dn
+    c = _cross(nrm, d)
+    q = np.sqrt(_dot(c, c))
+    if code == 1:
+        return dn - mu * q
+    s = _dot(f, nrm)
+    if code == 2:
+        return dn - np.hypot(mu * q, ms * s)
+    return dn - np.maximum(mu * q, ms * np.abs(s))
+
+
+def _values_at(patch: CurvedPatch, eps, phi, p, code, mu, ms) -> np.ndarray:
+    """zeta at per-row parameters p (M, K, 2) -> (M, K)."""
+    pts, nrm, _ = patch.frames(p)
+    return zeta_values(eps, phi, pts, nrm, code, mu, ms)
+
+
+def _zoom(patch: CurvedPatch, eps, phi, lo, hi, code, mu, ms, rounds: int, points: int = 17):
+    """Maximum of zeta on the boundary for gamma in [lo, hi] (M,) by zooming grids: each round
+    evaluates ``points`` equally spaced values and keeps the two cells about the best one (for a
+    unimodal function the maximiser stays inside); the bracket shrinks by (points - 1) / 2 a round.
+    Unlike a Newton iteration it needs no smoothness (the maximum may sit at a kink of the friction
+    cone, as C1's does on the pipe of paper 003)."""
+    t = np.linspace(0.0, 1.0, points)
+    best_v = np.full(len(lo), -np.inf)
+    best_g = lo.copy()
+    for _ in range(rounds):
+        g = lo[:, None] + (hi - lo)[:, None] * t[None, :]
+        V = _values_at(patch, eps, phi, patch.boundary(g), code, mu, ms)
+        j = np.argmax(V, axis=1)
+        rows = np.arange(len(lo))
+        v = V[rows, j]
+        upd = v > best_v
+        best_v = np.where(upd, v, best_v)
+        best_g = np.where(upd, g[rows, j], best_g)
+        step = (hi - lo) / (points - 1)
+        lo, hi = best_g - step, best_g + step
+    return best_v, patch.boundary(best_g)
+
+
+_STENCIL = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, -1], [1, -1], [-1, 1]], dtype=float)
+
+
+def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h: float = 1e-5):
+    """Safeguarded Newton ascent of zeta from parameters p (M, 2), inside the region."""
+    S = patch.scale
+    M = len(p)
+    f0 = _values_at(patch, eps, phi, p[:, None, :], code, mu, ms)[:, 0]
+    radius = np.full(M, 0.25)
+    fails = np.zeros(M, dtype=int)
+    for _ in range(iters):
+        st = p[:, None, :] + h * _STENCIL[None] * S
+        F = _values_at(patch, eps, phi, st, code, mu, ms)
+        g = np.stack([F[:, 1] - F[:, 2], F[:, 3] - F[:, 4]], axis=-1) / (2 * h)
+        H11 = (F[:, 1] - 2 * F[:, 0] + F[:, 2]) / h**2
+        H22 = (F[:, 3] - 2 * F[:, 0] + F[:, 4]) / h**2
+        H12 = (F[:, 5] + F[:, 6] - F[:, 7] - F[:, 8]) / (4 * h**2)
+        det = H11 * H22 - H12**2
+        nd = (H11 < 0) & (det > 0)
+        sdet = np.where(nd, det, 1.0)
+        z1 = np.where(nd, -(H22 * g[:, 0] - H12 * g[:, 1]) / sdet, g[:, 0])
+        z2 = np.where(nd, -(-H12 * g[:, 0] + H11 * g[:, 1]) / sdet, g[:, 1])
+        dz = np.stack([z1, z2], axis=-1)
+        nz = np.linalg.norm(dz, axis=-1)
+        cap = np.where(nd, np.minimum(1.0, radius / np.maximum(nz, 1e-300)), radius / np.maximum(nz, 1e-300))
+        dz = dz * cap[:, None]
+        trial = p[:, None, :] + (dz[:, None, :] * np.array([1.0, 0.25, 0.0625])[None, :, None]) * S
+        Ft = _values_at(patch, eps, phi, trial, code, mu, ms)
+        Ft = np.where(patch.contains(trial), Ft, -np.inf)
+        j = np.argmax(Ft, axis=1)
+        fb = Ft[np.arange(M), j]
+        better = fb > f0
+        p = np.where(better[:, None], trial[np.arange(M), j], p)
+        f0 = np.where(better, fb, f0)
+        radius = np.where(better, np.minimum(2 * radius, 1.0), radius / 8)
+        fails = np.where(better, 0, fails + 1)
+        moved = np.where(better, np.linalg.norm(dz, axis=-1), 0.0)
+        # a row is done when converged, or after three failed steps (pushed against the boundary,
+        # where the boundary search has the maximum)
+        if np.all((fails >= 3) | (better & (moved < 1e-9))):
+            break
+    return f0, p
+
+
+def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6):
+    """Newton for n(p) x delta(p) = 0 (tangential movement zero), from p (M, 2)."""
+    S = patch.scale
+    st = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
+    e, f = eps[:, None, :], phi[:, None, :]
+    for _ in range(iters):
+        q = p[:, None, :] + h * st[None] * S
+        pts, nrm, o = patch.frames(q)
+        d = e + _cross(f, pts)
+        t = _cross(nrm, o)
+        T = np.stack([_dot(d, o), _dot(d, t)], axis=-1)  # (M, 3, 2)
+        J = np.stack([(T[:, 1] - T[:, 0]) / h, (T[:, 2] - T[:, 0]) / h], axis=-1)  # (M, 2, 2): d T / d z
+        det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+        ok = np.abs(det) > 1e-300
+        sd = np.where(ok, det, 1.0)
+        r0, r1 = T[:, 0, 0], T[:, 0, 1]
+        z1 = -(J[:, 1, 1] * r0 - J[:, 0, 1] * r1) / sd
+        z2 = -(-J[:, 1, 0] * r0 + J[:, 0, 0] * r1) / sd
+        dz = np.where(ok[:, None], np.stack([z1, z2], axis=-1), 0.0)
+        nz = np.linalg.norm(dz, axis=-1)
+        dz = dz * np.minimum(1.0, 1.0 / np.maximum(nz, 1e-300))[:, None]
+        p = p + dz * S
+        if np.all(nz < 1e-13):
+            break
+    return p
+
+
+def _top2(V: np.ndarray) -> np.ndarray:
+    """Indices (M, 2) of the two largest entries per row (the largest first)."""
+    j = np.argpartition(-V, 1, axis=1)[:, :2]
+    vj = np.take_along_axis(V, j, axis=1)
+    swap = vj[:, 1] > vj[:, 0]
+    return np.where(swap[:, None], j[:, ::-1], j)
+
+
+def curved_margins(patch: CurvedPatch, code: int, mu: float, ms: float, u: np.ndarray, *, accurate: bool = True,
+                   zoom_rounds: int = 10, newton_iters: int = 12, kink_iters: int = 8):
+    r""":math:`g_i(u) = \max_{r\in R_i}\zeta_i(u, r)` on a curved region for motions ``u`` (N, 6).
+
+    Returns ``(g, p)``: the values (N,) and the maximising surface parameters (N, 2) (each a point of
+    the region, attaining ``g``).  ``accurate=False`` returns the best grid point only (a lower bound,
+    used to screen many motions).
+    """
+    u = np.asarray(u, dtype=float)
+    eps, phi = u[:, :3], u[:, 3:]
+    N = len(u)
+    V = zeta_values(eps, phi, patch.grid_pts, patch.grid_nrm, code, mu, ms)
+    k = np.argmax(V, axis=1)
+    best, bp = V[np.arange(N), k], patch.grid_p[k]
+    if not accurate:
+        return best, bp
+    nb = patch.n_boundary
+    rows = np.repeat(np.arange(N), 2)
+    E2, F2 = eps[rows], phi[rows]
+    # boundary: zooming grids about the two best local maxima of the boundary grid
+    Vb = V[:, :nb]
+    locmax = (Vb >= np.roll(Vb, 1, axis=1)) & (Vb >= np.roll(Vb, -1, axis=1))
+    jb = _top2(np.where(locmax, Vb, -np.inf)).ravel()
+    hstep = 2 * np.pi / nb
+    gb = patch.grid_gamma[jb]
+    vg, pg = _zoom(patch, E2, F2, gb - hstep, gb + hstep, code, mu, ms, zoom_rounds)
+    cands_v, cands_p = [vg.reshape(N, 2)], [pg.reshape(N, 2, 2)]
+    # interior: Newton ascent and the zero-slip points from the two best interior grid points
+    ji = _top2(V[:, nb:]).ravel() + nb
+    p_start = patch.grid_p[ji]
+    vn, pn = _newton_smooth(patch, E2, F2, p_start, code, mu, ms, newton_iters)
+    cands_v.append(vn.reshape(N, 2))
+    cands_p.append(pn.reshape(N, 2, 2))
+    if code != 0:
+        pk = _newton_kink(patch, E2, F2, p_start, kink_iters)
+        vk = _values_at(patch, E2, F2, pk[:, None, :], code, mu, ms)[:, 0]
+        vk = np.where(patch.contains(pk) & np.isfinite(vk), vk, -np.inf)
+        cands_v.append(vk.reshape(N, 2))
+        cands_p.append(pk.reshape(N, 2, 2))
+    cands_v.append(best[:, None])
+    cands_p.append(bp[:, None, :])
+    Vc = np.concatenate(cands_v, axis=1)
+    Pc = np.concatenate(cands_p, axis=1)
+    j = np.argmax(Vc, axis=1)
+    return Vc[np.arange(N), j], Pc[np.arange(N), j]
+
+
+# ----------------------------------------------------------------------------- the joint local problem
+
+
+def zeta_grad_u(u: np.ndarray, r: np.ndarray, n: np.ndarray, code: int, mu: float, ms: float) -> tuple[float, np.ndarray]:
+    r""":math:`\zeta_i(u, r)` and its gradient in ``u`` (6,) at a fixed point ``r`` with normal ``n``
+    (a subgradient at the kinks of the friction cone)."""
+    eps, phi = u[:3], u[3:]
+    d = eps + _cross3(phi, r)
+    dn = float(n @ d)
+    gd = np.concatenate([n, _cross3(r, n)])
+    if code == 0:
+        return dn, gd
+    c = _cross3(n, d)
+    q = math.sqrt(float(c @ c))
+    kq = _cross3(c / q, n) if q > 0 else np.zeros(3)
+    gq = np.concatenate([kq, _cross3(r, kq)])
+    if code == 1:
+        return dn - mu * q, gd - mu * gq
+    s = float(phi @ n)
+    gs = np.concatenate([np.zeros(3), n])
+    if code == 2:
+        F = math.hypot(mu * q, ms * s)
+        gF = (mu * mu * q * gq + ms * ms * s * gs) / F if F > 0 else np.zeros(6)
+        return dn - F, gd - gF
+    if mu * q >= ms * abs(s):
+        return dn - mu * q, gd - mu * gq
+    return dn - ms * abs(s), gd - ms * math.copysign(1.0, s) * gs
+
+
+def _position_map(geom, rho: float, offset: np.ndarray):
+    """A chart of one contact's position near its worst position ``offset``.
+
+    Returns ``(f, y0, scale)``: ``f(y)`` maps coordinates (K, k) to points, normals and first tangents
+    (each (K, 3)); on the boundary of the region ``y`` is the curve parameter (k = 1), inside it the
+    two position coordinates (k = 2), on a region of radius 0 there are none (k = 0)."""
+    if geom[0] == "curved":
+        pa = geom[1]
+        p = pa.p0 + offset
+        if rho > 0 and pa.dist2(p) >= rho * rho * (1 - 1e-9):
+            c = float(np.clip(offset[0] / pa.P, -1.0, 1.0))
+            g0 = math.atan2(math.copysign(math.sqrt(max(1 - c * c, 0.0)), offset[1] if offset[1] != 0 else 1.0), c)
+            return (lambda y: pa.frames(pa.boundary(y[:, 0]))), np.array([g0]), np.array([1.0])
+        if rho == 0:
+            return (lambda y: pa.frames(np.broadcast_to(pa.p0, (len(y), 2)))), np.zeros(0), np.zeros(0)
+        return (lambda y: pa.frames(pa.p0 + y)), offset.copy(), pa.scale
+    _, r0, n, o, t = geom
+
+    def const(y, v):
+        return np.broadcast_to(v, (len(y), 3))
+
+    if rho == 0.0:
+        return (lambda y: (const(y, r0), const(y, n), const(y, o))), np.zeros(0), np.zeros(0)
+    if float(offset @ offset) >= rho * rho * (1 - 1e-9):
+        return ((lambda y: (r0 + rho * (np.cos(y[:, :1]) * o + np.sin(y[:, :1]) * t), const(y, n), const(y, o))),
+                np.array([math.atan2(offset[1], offset[0])]), np.array([1.0]))
+    return (lambda y: (r0 + y[:, :1] * o + y[:, 1:2] * t, const(y, n), const(y, o))), offset.copy(), np.array([rho, rho])
+
+
+def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, mu, ms, rho: float, *,
+               iters: int = 12, h: float = 1e-6, tol: float = 1e-14, kink_rtol: float = 1e-6,
+               kinks=None) -> np.ndarray | None:
+    r"""Newton's method on the first-order conditions of eq. (40) in ``u`` and the worst positions.
+
+    For the active contacts ``active`` (the ones attaining :math:`\min_i g_i(u)`), each worst position in
+    a chart :math:`y_i` (the curve parameter on the region boundary, or two coordinates inside it),
+    solve the KKT system of :math:`\max t` s.t. :math:`\zeta_i(u, y_i) \ge t`, :math:`\|u\| = 1`:
+
+    .. math:: \sum_i \lambda_i \nabla_u\psi_i = 2\nu u,\quad \partial_{y_i}\psi_i = 0,\quad
+              \psi_i = t,\quad \textstyle\sum_i\lambda_i = 1,\quad \|u\| = 1,
+
+    with :math:`\psi_i = \zeta_i` where the contact slips, and, for a hard contact whose worst
+    position has zero tangential movement :math:`T_i = (o^T\delta, t^T\delta)` (the apex of its cone,
+    where :math:`\zeta_i` is not differentiable), :math:`\psi_i = n^T\delta - \mu_i w_i^T T_i` with
+    the subgradient :math:`w_i` (:math:`\|w_i\| \le 1`) as two more unknowns and :math:`T_i = 0` as two
+    more equations.  (On the pipe of Example 2 the optimum is of this kind: C1's worst position is
+    where its slip vanishes, on the boundary of its region.)  Gradients in ``u`` are analytic, in
+    ``y`` central differences; the Jacobian is a forward difference of the residual.
+
+    Returns the unit motion found, or None when the iteration fails or its multipliers are
+    inadmissible; the caller keeps it only if the exact inner maximisation confirms it is better.
+
+    The alternating ascent (worst positions, then the fixed-contact optimum) stalls on curved
+    regions: the fixed-contact model misses the curvature that the moving contacts add to
+    :math:`g_i(u)`, and the alternation crawls; this step sees it and converges quadratically.
+    """
+    act = [int(i) for i in active]
+    a = len(act)
+    maps, y0, scl, kink = [], [], [], []
+    for i in act:
+        f, y, sc = _position_map(geoms[i], rho, offsets[i])
+        r, n, o = f(y[None] if len(y) else np.zeros((1, 0)))
+        d = u[:3] + np.cross(u[3:], r[0])
+        q = float(np.linalg.norm(np.cross(n[0], d)))
+        if kinks is not None:
+            at_apex = bool(kinks[len(maps)])
+        else:
+            at_apex = codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)
+        if at_apex and codes[i] != 1:
+            return None  # a soft contact at the apex: not handled
+        maps.append(f)
+        y0.append(y)
+        scl.append(sc)
+        kink.append(bool(at_apex))
+    ks = [len(y) for y in y0]
+    oy = 6 + np.cumsum([0] + ks)
+    ol = oy[-1]  # lambdas
+    ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
+    nx = ow[-1]
+
+    def psi(j, i, uu, r, n, o, w):
+        """psi_j and its u-gradient at one point; values (K,) at many points (for d/dy)."""
+        tt = _cross(n, o)
+        if kink[j]:
+            v = n - mu[i] * (w[0] * o + w[1] * tt)
+            lin = v @ uu[:3] + _cross(r, v) @ uu[3:]  # (K,)
+            g = np.concatenate([v[0], _cross3(r[0], v[0])])
+            d = uu[:3] + _cross3(uu[3:], r[0])
+            return lin, g, np.array([o[0] @ d, tt[0] @ d])
+        vals = zeta_values(uu[None, :3], uu[None, 3:], r, n, int(codes[i]), float(mu[i]), float(ms[i]))[0]
+        _, g = zeta_grad_u(uu, r[0], n[0], int(codes[i]), float(mu[i]), float(ms[i]))
+        return vals, g, None
+
+    def resid(x):
+        uu = x[:6]
+        lam = x[ol:ol + a]
+        nu, t = x[ol + a], x[ol + a + 1]
+        Ru = -2.0 * nu * uu
+        rest = []
+        for j, i in enumerate(act):
+            y = x[oy[j]:oy[j + 1]]
+            k = ks[j]
+            st = np.zeros((1 + 2 * k, k))
+            for c in range(k):
+                st[1 + 2 * c, c] = h
+                st[2 + 2 * c, c] = -h
+            r, n, o = maps[j](y + st * scl[j] if k else np.zeros((1, 0)))
+            w = x[ow[j]:ow[j + 1]]
+            vals, g, T = psi(j, i, uu, r, n, o, w)
+            Ru = Ru + lam[j] * g
+            if k:
+                rest.append((vals[1::2] - vals[2::2]) / (2 * h))
+            rest.append(np.array([vals[0] - t]))
+            if T is not None:
+                rest.append(T)
+        return np.concatenate([Ru] + rest + [[lam.sum() - 1.0, uu @ uu - 1.0]])
+
+    # start: u, y0; lambda, nu and lambda_j w_j by least squares on the u-stationarity (linear in them)
+    x = np.zeros(nx)
+    x[:6] = u
+    for j in range(a):
+        x[oy[j]:oy[j + 1]] = y0[j]
+    cols, vals0 = [], []
+    for j, i in enumerate(act):
+        r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
+        _, g = zeta_grad_u(u, r[0], n[0], 1 if kink[j] else int(codes[i]), 0.0 if kink[j] else float(mu[i]), float(ms[i]))
+        cols.append(g)
+        d = u[:3] + np.cross(u[3:], r[0])
+        vals0.append(float(n[0] @ d) if kink[j] else float(zeta_values(u[None, :3], u[None, 3:], r[:1], n[:1], int(codes[i]), float(mu[i]), float(ms[i]))[0, 0]))
+    extra = []
+    for j, i in enumerate(act):
+        if kink[j]:
+            r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
+            tt = np.cross(n[0], o[0])
+            for v in (o[0], tt):
+                extra.append(-mu[i] * np.concatenate([v, np.cross(r[0], v)]))
+    A = np.zeros((7, a + 1 + len(extra)))
+    A[:6, :a] = np.array(cols).T
+    A[:6, a] = -2.0 * u
+    if extra:
+        A[:6, a + 1:] = np.array(extra).T
+    A[6, :a] = 1.0
+    sol = np.linalg.lstsq(A, np.r_[np.zeros(6), 1.0], rcond=None)[0]
+    x[ol:ol + a] = sol[:a]
+    x[ol + a] = sol[a]
+    x[ol + a + 1] = min(vals0)
+    e_ = 0
+    for j in range(a):
+        if kink[j]:
+            lw = sol[a + 1 + 2 * e_:a + 3 + 2 * e_]
+            x[ow[j]:ow[j + 1]] = lw / sol[j] if abs(sol[j]) > 1e-300 else 0.0
+            e_ += 1
+    steps = np.full(nx, 1e-7)
+    R = resid(x)
+    for _ in range(iters):
+        J = np.empty((len(R), nx))
+        for c in range(nx):
+            xp = x.copy()
+            xp[c] += steps[c]
+            J[:, c] = (resid(xp) - R) / steps[c]
+        try:
+            dx = np.linalg.solve(J, -R)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(dx)):
+            return None
+        ro = float(np.max(np.abs(R)))
+        for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
+            xn = x + alpha * dx
+            Rn = resid(xn)
+            rn = float(np.max(np.abs(Rn)))
+            if rn < ro:
+                break
+        else:
+            if ro < 1e-8:
+                break  # at the finite-difference noise floor
+            return None  # no decrease along the Newton direction: the model does not fit
+        x, R = xn, Rn
+        if rn <= tol or np.max(np.abs(dx)) <= 1e-12 or (rn < 1e-8 and rn > 0.1 * ro):
+            break  # converged, or stagnating at the finite-difference noise floor
+    lam = x[ol:ol + a]
+    if not np.all(np.isfinite(x)) or np.any(lam < -1e-9) or np.max(np.abs(R)) > 1e-8:
+        return None
+    for j in range(a):
+        if kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9:
+            return None
+    un = x[:6]
+    return un / np.linalg.norm(un)

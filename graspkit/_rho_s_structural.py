@@ -1,0 +1,897 @@
+r"""The structural direct method for :math:`\rho^s` on planar faces (paper 003, Algorithm 2 without bisection).
+
+Write a motion ``u = [epsilon; phi]`` and a contact on its planar face ``r = r_0 + x_1 o + x_2 t``.  For a
+fixed rotation ``phi`` every :math:`\zeta_i` of the four contact models is jointly concave in
+``(epsilon, x_i)`` (see :mod:`graspkit.robustness`), and the constraint :math:`\zeta_i \ge 0` is
+invariant under positive scaling of ``u``.  Hence, for a unit rotation direction :math:`\hat\varphi`,
+
+.. math::
+
+    v(\hat\varphi) = \min\ t \quad\text{s.t.}\quad \exists\,\varepsilon\in\mathbb R^3,\ x_i\in\mathbb R^2:\
+    \|x_i\| \le t,\ \zeta_i(\varepsilon, \hat\varphi, x_i) \ge 0\ \ (i = 1..m)
+
+is a second-order-cone program (``+inf`` when infeasible), and when the nominal grasp is force-closure
+(no consistent pure translation; on planar faces a translation does not see the contact positions)
+:math:`\rho^s = \min_{\hat\varphi\in S^2} v(\hat\varphi)`.
+
+Each contact constraint is written as one second-order cone :math:`a \ge \|y\|` with
+``a = d_n`` and ``y = (mu d_o, mu d_t, mu_s d_s)`` (``mu = 0`` for a frictionless contact, ``mu_s = 0``
+for a hard one and for the friction part of the soft linear model, whose torsion part
+:math:`d_n \ge \mu_s |d_s|` is the two linear constraints :math:`d_n \mp \mu_s d_s \ge 0`), and
+:math:`\|x_i\| \le t` as another cone.  The barrier :math:`-\log(a^2 - \|y\|^2)` (domain ``a > 0``)
+is the standard self-concordant barrier of the cone (parameter 2; for ``y = 0`` it is
+:math:`-2\log a`).
+
+Solver (all problems of a batch at once, numpy only)
+----------------------------------------------------
+A log-barrier path-following Newton method on ``z = (epsilon, t, x_1..x_m)`` in a centred frame of
+unit size (lengths divided by ``L = max_i ||r_0i - c||``, ``c`` the centroid of the nominal
+contacts; ``epsilon`` is then the translation of the centroid).  The Newton system is
+block-arrow (each ``x_i`` couples only with ``epsilon`` and ``t``): the ``x_i`` blocks (2 x 2) are
+eliminated by a Schur complement, leaving a 4 x 4 system per problem.  Phase 1 maximises ``w``
+subject to :math:`d_n - w \ge \|y\|`, :math:`\|x_i\| \le T` (``T`` the cap, slightly above the upper
+end of the search) from ``epsilon = 0, x = 0``; as soon as ``w > 0`` the point is strictly feasible
+for phase 2 (``min t``); when the barrier bound :math:`w^* \le w + 2\nu\tau` is negative the
+problem is infeasible below the cap (``v > T``, reported ``inf``).  Phase 2 follows the central
+path to ``tau_min``: the returned ``t`` is attained by a strictly feasible point and
+:math:`t - v \le 2\nu\tau_{min}` (in scaled units), with :math:`\nu` the barrier parameter.
+A ball :math:`\|\varepsilon\| \le E` (``E = 1e3`` scaled units) keeps phase 1 bounded; it is
+inactive at every solution met (it would bind only for a grasp within rounding of admitting a pure
+translation).
+
+Degenerate directions: when the best placement puts a contact exactly on the rotation axis
+(:math:`\delta_i = 0`, at the apex of its cone) the feasible set has an empty interior and
+:math:`w^* = 0`.  Phase 1 then ends with :math:`-2\nu\tau \le w \le 0` at ``tau_stall = 1e-10``; such a
+problem is solved relaxed, :math:`\zeta_i \ge -r` with :math:`r \le 3\nu\tau_{stall}` (scaled units),
+which can only lower ``v`` (the relaxation is reported in ``VSolution.relax``).  These are slow
+(hundreds of Newton steps) and their coarse values are poor.
+
+Search over the sphere
+----------------------
+1. Sample: a deterministic Fibonacci lattice of ``samples`` directions plus ``circle_points``
+   directions on each great circle :math:`\hat\varphi^Tn_i = 0` of a contact with friction (there
+   the in-face offset stops turning the sliding motion and ``v`` has V-shaped valleys: on the wedge
+   the optimum lies on such a circle, which the lattice alone sees only from the walls).
+2. Screen: every model has :math:`\zeta_i \le d_n`, so the frictionless relaxation is a closed-form
+   lower bound of ``v`` (:func:`relaxed_lower_bound`, Farkas' lemma over the generators of
+   :math:`\{y\ge0: \sum y_in_i = 0\}`, enumerated once); directions whose bound exceeds the cap are
+   dropped unsolved (on the wedge at kappa = 1: 270 of the 300 + 48).
+3. Coarse: ``v`` of the rest by the batched barrier to ``coarse_tau``.
+4. Local: the sample points that are minima of ``v`` among their ``neighbours`` nearest sample
+   points (the best ``n_local``) are refined together by a *joint* barrier Newton method over
+   ``(epsilon, w, t, x)`` with ``phi = phi_0 + B w`` (``B`` a basis of the tangent plane at ``phi_0``,
+   re-centred at every barrier stage, steps in ``w`` limited to ``trust``): a local solve of the full
+   non-convex problem :math:`\min\max_i\|x_i\|` s.t. :math:`\zeta_i(u, x_i) \ge 0`, started from the
+   convex solutions; its Hessian is made positive definite by a shift of its Schur complement.
+   Candidates that cannot come near the best current (attained) value are abandoned (heuristic).
+   When the best candidate does not converge, the local solves are restarted once from convex
+   solutions centred to ``retry_tau``.
+5. Final: ``v`` is re-solved at the refined directions by the convex method (warm started), to
+   ``tau_min``.  Nothing is random.
+
+Global optimality is not certified: the result is the best local minimum reached from the sample.
+Every returned value is an upper bound of :math:`\rho^s` attained by an explicit consistent motion
+and contact placement (checked by the caller).  Against a search 10 times denser (4000 + 240 per
+circle, 12 local solves) on 15 random force-closure grasps of 3-7 contacts of all four models, the
+defaults agreed to 1e-7 on 13; on the 2 others the local solve of the best candidate did not
+converge (degenerate directions) and ``SearchResult.refined`` is False -- the caller
+(:func:`graspkit.robustness.rho_s`) then also runs Brent's method and keeps the smaller value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult"]
+
+E_BALL = 1e3
+
+
+@dataclass(frozen=True, eq=False)
+class StructuralData:
+    """Scaled, centred data of a grasp on planar faces (``m`` contacts).
+
+    ``R0 = (r0 - c) / L``; ``mus = mu_s / L``; ``soc_mu_s`` the torsion weight inside the cone (elliptic
+    model only); ``spin_lin`` marks the soft linear contacts (two extra linear constraints)."""
+
+    n: np.ndarray  # (m, 3)
+    o: np.ndarray
+    t: np.ndarray
+    R0: np.ndarray
+    mu: np.ndarray  # (m,)
+    soc_mu_s: np.ndarray
+    lin_mu_s: np.ndarray
+    spin_lin: np.ndarray  # bool (m,)
+    c: np.ndarray
+    L: float
+    rays: np.ndarray | None = None  # (V, m): generators of {y >= 0 : N^T y = 0} (the screen), or None
+
+    @property
+    def m(self) -> int:
+        return int(self.n.shape[0])
+
+    @property
+    def nu(self) -> float:
+        """Barrier parameter of phase 2 (cones 2 each, linear 1 each, the epsilon ball 2)."""
+        return float(4 * self.m + 2 * int(self.spin_lin.sum()) + 2)
+
+
+def structural_data(r0, n, o, t, code, mu, mu_s) -> StructuralData:
+    """From contact positions (m, 3), frames, model codes (0 frictionless, 1 hard, 2 soft elliptic,
+    3 soft linear) and friction coefficients (``mu_s`` in length units)."""
+    r0 = np.asarray(r0, dtype=float)
+    c = r0.mean(axis=0)
+    L = float(np.max(np.linalg.norm(r0 - c, axis=1)))
+    if not L > 0:
+        L = 1.0
+    code = np.asarray(code)
+    mu = np.where(code == 0, 0.0, np.asarray(mu, dtype=float))
+    ms = np.asarray(mu_s, dtype=float) / L
+    n = np.asarray(n, float)
+    return StructuralData(
+        n=n, o=np.asarray(o, float), t=np.asarray(t, float), R0=(r0 - c) / L, mu=mu,
+        soc_mu_s=np.where(code == 2, ms, 0.0), lin_mu_s=np.where(code == 3, ms, 0.0), spin_lin=code == 3, c=c, L=L,
+        rays=_normal_rays(n) if len(n) <= max_screen_contacts else None,
+    )
+
+
+max_screen_contacts = 14
+
+
+def _normal_rays(n: np.ndarray, tol: float = 1e-10) -> np.ndarray:
+    """Generators (V, m) of the cone {y >= 0 : sum_i y_i n_i = 0}, each scaled to sum 1.
+
+    Every extreme ray has a support of at most 4 contacts (rank of [n^T; 1^T]), so the supports of
+    2..4 contacts are enumerated, solving [n_S^T; 1^T] y_S = (0, 0, 0, 1) for each (batched)."""
+    import itertools
+
+    m = len(n)
+    out = []
+    b = np.array([0.0, 0.0, 0.0, 1.0])
+    for k in range(2, 5):
+        subs = np.array(list(itertools.combinations(range(m), k)), dtype=int)
+        if subs.size == 0:
+            continue
+        A = np.concatenate([np.swapaxes(n[subs], 1, 2), np.ones((len(subs), 1, k))], axis=1)  # (S, 4, k)
+        G = np.swapaxes(A, 1, 2) @ A
+        sv = np.linalg.svd(G, compute_uv=False)
+        ok = sv[:, -1] > tol * sv[:, 0]
+        if not ok.any():
+            continue
+        A, subs = A[ok], subs[ok]
+        y = np.linalg.solve(np.swapaxes(A, 1, 2) @ A, (np.swapaxes(A, 1, 2) @ b)[..., None])[..., 0]
+        ok = (np.abs(A @ y[..., None] - b[:, None])[..., 0].max(1) < 1e-9) & (y.min(1) > tol)
+        for sub, yy in zip(subs[ok], y[ok]):
+            full = np.zeros(m)
+            full[sub] = yy
+            out.append(full)
+    return np.array(out).reshape(-1, m)
+
+
+def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
+    r"""A lower bound of v(phi) (scaled units), shape (N,): the frictionless relaxation.
+
+    Every model has :math:`\zeta_i \le d_n = n_i^T\varepsilon + c_i + a_i^Tx_i`, so v is at least the smallest
+    ``T`` for which :math:`n_i^T\varepsilon + c_i + T\|a_i\| \ge 0` has a solution; by Farkas' lemma that is
+    :math:`\max_y -\sum y_i c_i / \sum y_i \|a_i\|` over the generators ``y`` of
+    :math:`\{y\ge 0: \sum y_i n_i = 0\}` (``inf`` when a generator has ``sum y_i ||a_i|| = 0`` and
+    ``sum y_i c_i < 0``).  ``-inf`` (no bound) when the generators were not enumerated."""
+    if D.rays is None or len(D.rays) == 0:
+        return np.full(len(phi), -np.inf)
+    c0 = np.einsum("nmk,mk->nm", _cross(phi[:, None, :], D.R0[None]), D.n)
+    na = np.hypot(phi @ D.t.T, phi @ D.o.T)
+    num = -(c0 @ D.rays.T)
+    den = na @ D.rays.T
+    pos = den > 1e-12
+    lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
+    return lb.max(1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (broadcast), without numpy's cross overhead."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def fibonacci_sphere(k: int) -> np.ndarray:
+    """``k`` nearly uniform deterministic points on the unit sphere, shape (k, 3)."""
+    i = np.arange(k) + 0.5
+    z = 1.0 - 2.0 * i / k
+    rxy = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    ang = np.pi * (3.0 - np.sqrt(5.0)) * i
+    return np.column_stack([rxy * np.cos(ang), rxy * np.sin(ang), z])
+
+
+def normal_circles(D: StructuralData, k: int) -> np.ndarray:
+    """``k`` directions on each great circle ``phi . n_i = 0`` of a contact with friction (distinct
+    normals up to sign), shape (K, 3).  On these circles the in-face offset stops turning the sliding
+    motion (``d_s = 0``) and ``v`` typically has a V-shaped valley (it does on the wedge), which a
+    uniform sample would only see from its walls."""
+    out: list[np.ndarray] = []
+    seen: list[np.ndarray] = []
+    for i in np.flatnonzero((D.mu > 0) | (D.soc_mu_s > 0) | D.spin_lin):
+        nv = D.n[i]
+        if any(abs(float(nv @ q)) > 1 - 1e-9 for q in seen):
+            continue
+        seen.append(nv)
+        b = tangent_basis(nv[None])[0]
+        th = (np.arange(k) + 0.5) * (2 * np.pi / k)
+        out.append(np.cos(th)[:, None] * b[:, 0] + np.sin(th)[:, None] * b[:, 1])
+    return np.vstack(out) if out else np.zeros((0, 3))
+
+
+def tangent_basis(phi: np.ndarray) -> np.ndarray:
+    """Orthonormal bases (N, 3, 2) of the planes orthogonal to the unit vectors ``phi`` (N, 3)."""
+    k = np.argmin(np.abs(phi), axis=1)
+    a = np.zeros_like(phi)
+    a[np.arange(len(phi)), k] = 1.0
+    b1 = _cross(phi, a)
+    b1 /= np.linalg.norm(b1, axis=1, keepdims=True)
+    b2 = _cross(phi, b1)
+    return np.stack([b1, b2], axis=2)
+
+
+# ----------------------------------------------------------------------------- the barrier
+
+
+class _Batch:
+    """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
+    ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
+
+    def __init__(self, D: StructuralData, phi0: np.ndarray, joint: bool):
+        self.D = D
+        self.N = len(phi0)
+        self.joint = joint
+        self.p = 6 if joint else 4
+        self.phi0 = phi0.copy()
+        self.B = tangent_basis(phi0) if joint else None
+        # per-problem phase parameters: cone argument d_n - gamma * theta, ball argument beta * theta + T,
+        # objective sigma * theta
+        self.gamma = np.zeros(self.N)
+        self.shift = np.zeros(self.N)  # relaxation zeta_i >= -shift of degenerate problems (see solve_v)
+        self.beta = np.ones(self.N)
+        self.T = np.zeros(self.N)
+        self.sigma = np.ones(self.N)
+
+    # -- quantities --------------------------------------------------------------------------
+    def _phi(self, g):
+        if self.joint:
+            return self.phi0 + np.einsum("nkj,nj->nk", self.B, g[:, 3:5])
+        return self.phi0
+
+    def _parts(self, g, x):
+        """Cone arguments a (N, m), y (N, m, 3), spin linear arguments (N, m, 2), ball args."""
+        D = self.D
+        e, th = g[:, 0:3], g[:, -1]
+        phi = self._phi(g)
+        r = D.R0[None] + x[..., 0:1] * D.o[None] + x[..., 1:2] * D.t[None]  # (N, m, 3)
+        delta = e[:, None, :] + _cross(phi[:, None, :], r)
+        qn = np.einsum("nmk,mk->nm", delta, D.n)
+        qo = np.einsum("nmk,mk->nm", delta, D.o)
+        qt = np.einsum("nmk,mk->nm", delta, D.t)
+        qs = phi @ D.n.T
+        a = qn - self.gamma[:, None] * th[:, None] + self.shift[:, None]
+        y = np.stack([D.mu * qo, D.mu * qt, D.soc_mu_s * qs], axis=-1)
+        lin = np.stack([a - D.lin_mu_s * qs, a + D.lin_mu_s * qs], axis=-1)
+        targ = self.beta * th + self.T
+        return a, y, lin, targ, phi, r, e
+
+    def derivatives(self, g, x, tau):
+        """Gradient and Hessian of the barrier objective, split into per-contact blocks
+        ((N, m, k), (N, m, k, k), k = p + 2) and the global-only part ((N, p), (N, p, p))."""
+        D = self.D
+        N, m, p = self.N, D.m, self.p
+        k = p + 2
+        a, y, lin, targ, phi, r, e = self._parts(g, x)
+        ith = p - 1
+        ix = slice(p, p + 2)
+        pn = phi @ D.n.T
+        po = phi @ D.o.T
+        pt = phi @ D.t.T
+        # gradients of q_n, q_o, q_t, q_s in the local variables, (N, m, k)
+        Gn = np.zeros((N, m, k))
+        Go = np.zeros((N, m, k))
+        Gt = np.zeros((N, m, k))
+        Gs = np.zeros((N, m, k))
+        Gn[..., 0:3] = D.n[None]
+        Go[..., 0:3] = D.o[None]
+        Gt[..., 0:3] = D.t[None]
+        Gn[..., p] = -pt
+        Gn[..., p + 1] = po
+        Go[..., p + 1] = -pn
+        Gt[..., p] = pn
+        if self.joint:
+            B = self.B
+            Gn[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.n[None]))
+            Go[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.o[None]))
+            Gt[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.t[None]))
+            Gs[..., 3:5] = np.einsum("nkj,mk->nmj", B, D.n)
+            Btn = np.einsum("nkj,mk->nmj", B, D.n)
+            Bto = np.einsum("nkj,mk->nmj", B, D.o)
+            Btt = np.einsum("nkj,mk->nmj", B, D.t)
+        Ga = Gn.copy()
+        Ga[..., ith] -= self.gamma[:, None]
+        mu, ms = D.mu[None, :, None], D.soc_mu_s[None, :, None]
+        Gy = np.stack([mu * Go, mu * Gt, ms * Gs], axis=2)  # (N, m, 3, k)
+        s = a * a - (y * y).sum(-1)
+        ny = np.sqrt((y * y).sum(-1))
+        s = (a - ny) * (a + ny)
+        gs = 2 * a[..., None] * Ga - 2 * np.einsum("nmj,nmjk->nmk", y, Gy)
+        Hs = 2 * np.einsum("nmi,nmj->nmij", Ga, Ga) - 2 * np.einsum("nmli,nmlj->nmij", Gy, Gy)
+        if self.joint:
+            # second derivatives of q_f: only the (w, x) cross terms; q_s has none
+            def cross_h(Wx1, Wx2):
+                H = np.zeros((N, m, k, k))
+                if Wx1 is not None:
+                    H[..., 3:5, p] = Wx1
+                    H[..., p, 3:5] = Wx1
+                if Wx2 is not None:
+                    H[..., 3:5, p + 1] = Wx2
+                    H[..., p + 1, 3:5] = Wx2
+                return H
+
+            Hn = cross_h(-Btt, Bto)
+            Ho = cross_h(None, -Btn)
+            Ht = cross_h(Btn, None)
+            Hs += 2 * a[..., None, None] * Hn
+            Hs -= 2 * (y[..., 0, None, None] * mu[..., None] * Ho + y[..., 1, None, None] * mu[..., None] * Ht)
+        inv = 1.0 / s
+        gl = -gs * inv[..., None]
+        Hl = -Hs * inv[..., None, None] + np.einsum("nmi,nmj->nmij", gs, gs) * (inv * inv)[..., None, None]
+        # soft linear: d_n -+ mu_s q_s > 0
+        if D.spin_lin.any():
+            lm = D.lin_mu_s[None, :, None]
+            for sgn, j in ((-1.0, 0), (1.0, 1)):
+                sl = np.where(D.spin_lin[None], lin[..., j], 1.0)
+                G1 = Ga + sgn * lm * Gs
+                w8 = np.where(D.spin_lin[None], 1.0 / sl, 0.0)
+                gl -= G1 * w8[..., None]
+                Hl += np.einsum("nmi,nmj->nmij", G1, G1) * (w8 * w8)[..., None, None]
+                if self.joint:
+                    Hl -= Hn * w8[..., None, None]
+        # ball: targ^2 - |x|^2 > 0
+        sb = targ[:, None] ** 2 - (x * x).sum(-1)
+        gb = np.zeros((N, m, k))
+        gb[..., ith] = 2 * (targ * self.beta)[:, None]
+        gb[..., ix] = -2 * x
+        Hb = np.zeros((N, m, k, k))
+        Hb[..., ith, ith] = 2 * (self.beta**2)[:, None]
+        Hb[..., p, p] = -2.0
+        Hb[..., p + 1, p + 1] = -2.0
+        ib = 1.0 / sb
+        gl -= gb * ib[..., None]
+        Hl += -Hb * ib[..., None, None] + np.einsum("nmi,nmj->nmij", gb, gb) * (ib * ib)[..., None, None]
+        # global: objective and the epsilon ball
+        gg = np.zeros((N, p))
+        gg[:, ith] = self.sigma / tau
+        se = E_BALL**2 - (e * e).sum(-1)
+        ge = -2 * e
+        gg[:, 0:3] -= ge / se[:, None]
+        Hg = np.zeros((N, p, p))
+        Hg[:, 0:3, 0:3] = 2 * np.eye(3)[None] / se[:, None, None] + np.einsum("ni,nj->nij", ge, ge) / (se * se)[:, None, None]
+        return gl, Hl, gg, Hg
+
+    def newton(self, g, x, tau):
+        """Newton direction (dg, dx) and the squared decrement, shape (N,)."""
+        p = self.p
+        gl, Hl, gg, Hg = self.derivatives(g, x, tau)
+        Hxx = Hl[..., p:, p:]
+        Hgx = Hl[..., :p, p:]
+        gx = gl[..., p:]
+        det = Hxx[..., 0, 0] * Hxx[..., 1, 1] - Hxx[..., 0, 1] * Hxx[..., 1, 0]
+        Inv = np.empty_like(Hxx)
+        Inv[..., 0, 0] = Hxx[..., 1, 1] / det
+        Inv[..., 1, 1] = Hxx[..., 0, 0] / det
+        Inv[..., 0, 1] = -Hxx[..., 0, 1] / det
+        Inv[..., 1, 0] = -Hxx[..., 1, 0] / det
+        HgxI = np.einsum("nmij,nmjk->nmik", Hgx, Inv)
+        S = Hg + Hl[..., :p, :p].sum(1) - np.einsum("nmik,nmjk->nij", HgxI, Hgx)
+        rhs = -(gg + gl[..., :p].sum(1) - np.einsum("nmik,nmk->ni", HgxI, gx))
+        S = 0.5 * (S + np.swapaxes(S, 1, 2))
+        if self.joint:
+            ev, V = np.linalg.eigh(S)
+            shift = np.maximum(0.0, -ev[:, :1] + 1e-10 * np.abs(ev).max(1, keepdims=True))
+            dg = np.einsum("nij,nj->ni", V, np.einsum("nji,nj->ni", V, rhs) / (ev + shift))
+        else:
+            dg = np.linalg.solve(S, rhs[..., None])[..., 0]
+        dx = -np.einsum("nmij,nmj->nmi", Inv, gx + np.einsum("nmji,nj->nmi", Hgx, dg))
+        dec = -((gg + gl[..., :p].sum(1)) * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        return dg, dx, dec
+
+    def step(self, g, x, tau, active):
+        """One damped Newton step for the active problems; returns (g, x, decrement^2)."""
+        dg, dx, dec = self.newton(g, x, tau)
+        dg[~active] = 0.0
+        dx[~active] = 0.0
+        decpos = np.maximum(dec, 0.0)
+        if self.joint:  # keep the rotation chart local
+            nw = np.linalg.norm(dg[:, 3:5], axis=1)
+            f = np.minimum(1.0, self.trust / np.maximum(nw, 1e-300))
+            dg *= f[:, None]
+            dx *= f[:, None, None]
+            decpos = decpos * f
+        # every argument is a quadratic polynomial in the step length (bilinear in (w, x)): fit it
+        # exactly from three evaluations, then the backtracking trials are cheap
+        P0 = self._parts(g, x)
+        P1 = self._parts(g + dg, x + dx)
+        Pm = self._parts(g - dg, x - dx)
+
+        def quad(k):
+            q0, q1, qm = P0[k], P1[k], Pm[k]
+            return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
+
+        A, Y, Lq, Tq = quad(0), quad(1), quad(2), quad(3)
+        sig = self.sigma
+        th0, dth = g[:, -1], dg[:, -1]
+        spin = self.D.spin_lin[None, :, None]
+
+        def f(al):
+            Al = al[:, None]
+            a = A[0] + Al * (A[1] + Al * A[2])
+            y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
+            lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
+            targ = Tq[0] + al * (Tq[1] + al * Tq[2])
+            xx = x + Al[..., None] * dx
+            ee = g[:, 0:3] + Al * dg[:, 0:3]
+            ny = np.sqrt((y * y).sum(-1))
+            sc = (a - ny) * (a + ny)
+            nx = np.hypot(xx[..., 0], xx[..., 1])
+            sb = (targ[:, None] - nx) * (targ[:, None] + nx)
+            se = E_BALL**2 - (ee * ee).sum(-1)
+            ok = (a > ny).all(1) & (targ > 0) & (sb > 0).all(1) & (se > 0)
+            ok &= np.where(spin, lin > 0, True).all(axis=(1, 2))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                v = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sb > 0, sb, 1.0)).sum(1)
+                v -= np.log(np.where(spin & (lin > 0), lin, 1.0)).sum(axis=(1, 2))
+                v -= np.log(np.where(se > 0, se, 1.0))
+            return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
+
+        f0 = f(np.zeros(self.N))
+        alpha = np.ones(self.N)
+        todo = active.copy()
+        for _ in range(60):
+            ft = f(alpha)
+            good = np.isfinite(ft) & (ft <= f0 - 0.25 * alpha * decpos + 1e-13 * np.abs(f0))
+            todo &= ~good
+            if not todo.any():
+                break
+            alpha = np.where(todo, 0.5 * alpha, alpha)
+        alpha[todo | ~active] = 0.0
+        return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
+
+
+class _Fixed:
+    """Constant data of N barrier problems at fixed rotations (every constraint argument is affine in
+    the variables).  Local variables of contact i: ``(e0, e1, e2, theta, x_i1, x_i2)``."""
+
+    def __init__(self, D: StructuralData, phi: np.ndarray):
+        N, m = len(phi), D.m
+        pn, po, pt = phi @ D.n.T, phi @ D.o.T, phi @ D.t.T
+        pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
+        mu = D.mu[None]
+        self.a0 = (pr * D.n[None]).sum(-1)
+        self.y00 = mu * (pr * D.o[None]).sum(-1)
+        self.y01 = mu * (pr * D.t[None]).sum(-1)
+        self.y2 = np.broadcast_to(D.soc_mu_s[None] * pn, (N, m)).copy()
+        self.ax1, self.ax2 = -pt, po  # d d_n / d x
+        self.k = mu * pn  # d y0 / d x2 = -k, d y1 / d x1 = +k
+        self.lin = D.lin_mu_s[None] * pn  # torsion term of the soft linear model
+        self.gamma = np.zeros(N)
+        self.beta = np.ones(N)
+        self.T = np.zeros(N)
+        self.sigma = np.ones(N)
+        self.shift = np.zeros(N)
+
+    names = ("a0", "y00", "y01", "y2", "ax1", "ax2", "k", "lin", "gamma", "beta", "T", "sigma", "shift")
+
+    def subset(self, idx):
+        F = _Fixed.__new__(_Fixed)
+        for name in self.names:
+            setattr(F, name, getattr(self, name)[idx])
+        return F
+
+    def hessians(self, D: StructuralData):
+        """Constant Hessians (N, m, 6, 6) of a^2 - |y|^2 and of the outer product Ga Ga^T."""
+        N, m = self.a0.shape
+        Ga = np.zeros((N, m, 6))
+        Ga[..., 0:3] = D.n[None]
+        Ga[..., 3] = -self.gamma[:, None]
+        Ga[..., 4] = self.ax1
+        Ga[..., 5] = self.ax2
+        Gy0 = np.zeros((N, m, 6))
+        Gy0[..., 0:3] = D.mu[None, :, None] * D.o[None]
+        Gy0[..., 5] = -self.k
+        Gy1 = np.zeros((N, m, 6))
+        Gy1[..., 0:3] = D.mu[None, :, None] * D.t[None]
+        Gy1[..., 4] = self.k
+        GaGa = Ga[..., :, None] * Ga[..., None, :]
+        Hs = 2 * GaGa - 2 * (Gy0[..., :, None] * Gy0[..., None, :] + Gy1[..., :, None] * Gy1[..., None, :])
+        return Hs, GaGa
+
+
+def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
+                 tau_stall=1e-10):
+    N, m = len(phi), D.m
+    F = _Fixed(D, phi)
+    nu = D.nu
+    n_, o_, t_ = D.n.T, D.o.T, D.t.T
+    mu = D.mu[None]
+    spin = D.spin_lin[None] if D.spin_lin.any() else None
+    e = np.zeros((N, 3))
+    x = np.zeros((N, m, 2))
+    th = np.zeros(N)
+    phase = np.ones(N, dtype=int)
+    tau = np.full(N, float(tau0))
+    if warm is not None:  # strictly feasible phase-2 points (e, t, x) and their barrier weights
+        e, th, x, tau, F.shift = (np.array(w_, dtype=float) for w_ in warm)
+        phase[:] = 2
+    else:
+        # phase 1 from e = 0, x = 0: w below every margin
+        F.gamma[:], F.beta[:], F.T[:], F.sigma[:] = 1.0, 0.0, cap, -1.0
+        mg = F.a0 - np.sqrt(F.y00**2 + F.y01**2 + F.y2**2)
+        if spin is not None:
+            mg = np.minimum(mg, np.where(spin, F.a0 - np.abs(F.lin), np.inf))
+        th = mg.min(1) - 1.0
+    Hs, GaGa = F.hessians(D)
+    done = np.zeros(N, dtype=bool)
+    infeasible = np.zeros(N, dtype=bool)
+    converged = np.zeros(N, dtype=bool)
+    out_v, out_tau = np.full(N, np.inf), np.ones(N)
+    out_e, out_x = np.zeros((N, 3)), np.zeros((N, m, 2))
+    out_conv = np.zeros(N, dtype=bool)
+    out_shift = np.zeros(N)
+    orig = np.arange(N)
+    eye2 = np.eye(2)
+
+    def flush(sel):
+        o = orig[sel]
+        out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
+        out_tau[o], out_e[o], out_x[o], out_conv[o] = tau[sel], e[sel], x[sel], converged[sel]
+        out_shift[o] = F.shift[sel]
+
+    it = 0
+    while not done.all() and it < max_iter:
+        it += 1
+        if done.mean() > 0.3:  # compact: work on the unfinished problems only
+            flush(done)
+            k = np.flatnonzero(~done)
+            orig, e, th, x, tau, phase = orig[k], e[k], th[k], x[k], tau[k], phase[k]
+            done, infeasible, converged = done[k], infeasible[k], converged[k]
+            Hs, GaGa = Hs[k], GaGa[k]
+            F = F.subset(k)
+            N = len(orig)
+        x1, x2 = x[..., 0], x[..., 1]
+        a = F.a0 + e @ n_ + F.ax1 * x1 + F.ax2 * x2 - (F.gamma * th - F.shift)[:, None]
+        y0 = F.y00 + mu * (e @ o_) - F.k * x2
+        y1 = F.y01 + mu * (e @ t_) + F.k * x1
+        ny = np.sqrt(y0 * y0 + y1 * y1 + F.y2 * F.y2)
+        s = (a - ny) * (a + ny)
+        inv = 1.0 / s
+        # gradient of s in the local variables
+        gs = np.empty((N, m, 6))
+        gs[..., 0:3] = 2 * a[..., None] * D.n[None] - 2 * mu[..., None] * (y0[..., None] * D.o[None] + y1[..., None] * D.t[None])
+        gs[..., 3] = -2 * a * F.gamma[:, None]
+        gs[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
+        gs[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
+        gl = -gs * inv[..., None]
+        Hl = gs[..., :, None] * gl[..., None, :]
+        Hl *= -inv[..., None, None]
+        Hl -= Hs * inv[..., None, None]
+        if spin is not None:
+            lm = np.where(spin, a - F.lin, 1.0)
+            lp = np.where(spin, a + F.lin, 1.0)
+            w1 = np.where(spin, 1.0 / lm + 1.0 / lp, 0.0)
+            w2 = np.where(spin, 1.0 / lm**2 + 1.0 / lp**2, 0.0)
+            gl[..., 0:3] -= w1[..., None] * D.n[None]
+            gl[..., 3] += w1 * F.gamma[:, None]
+            gl[..., 4] -= w1 * F.ax1
+            gl[..., 5] -= w1 * F.ax2
+            Hl += GaGa * w2[..., None, None]
+        targ = F.beta * th + F.T
+        sb = targ[:, None] ** 2 - (x1 * x1 + x2 * x2)
+        ib = 1.0 / sb
+        gbt = 2 * (targ * F.beta)[:, None] * ib
+        gbx = -2 * x * ib[..., None]
+        gl[..., 3] -= gbt
+        gl[..., 4:6] -= gbx
+        Hl[..., 3, 3] += -2 * (F.beta**2)[:, None] * ib + gbt * gbt
+        Hl[..., 4:6, 4:6] += 2 * ib[..., None, None] * eye2 + gbx[..., :, None] * gbx[..., None, :]
+        Hl[..., 3, 4:6] += gbt[..., None] * gbx
+        Hl[..., 4:6, 3] += gbt[..., None] * gbx
+        # global part: objective and the epsilon ball; Schur complement of the x blocks
+        gg = gl[..., :4].sum(1)
+        gg[:, 3] += F.sigma / tau
+        se = E_BALL**2 - (e * e).sum(-1)
+        gg[:, 0:3] += 2 * e / se[:, None]
+        S = Hl[..., :4, :4].sum(1)
+        S[:, 0:3, 0:3] += 2 * np.eye(3) / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        h00, h01, h11 = Hl[..., 4, 4], Hl[..., 4, 5], Hl[..., 5, 5]
+        det = h00 * h11 - h01 * h01
+        Inv = np.empty((N, m, 2, 2))
+        Inv[..., 0, 0] = h11 / det
+        Inv[..., 1, 1] = h00 / det
+        Inv[..., 0, 1] = Inv[..., 1, 0] = -h01 / det
+        Hgx = Hl[..., :4, 4:]
+        gx = gl[..., 4:]
+        HgxI = Hgx @ Inv
+        S -= (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
+        rhs = -(gg - (HgxI @ gx[..., None])[..., 0].sum(1))
+        try:
+            dg = np.linalg.solve(S, rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
+            dg = (np.linalg.pinv(S) @ rhs[..., None])[..., 0]
+        dx = -(Inv @ (gx + (np.swapaxes(Hgx, -1, -2) @ dg[:, None, :, None])[..., 0])[..., None])[..., 0]
+        dec = -(gg * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        active = ~done
+        dg[done] = 0.0
+        dx[done] = 0.0
+        # line search: every argument is affine along the step, so each trial is a few (N, m) polynomials
+        de, dth = dg[:, 0:3], dg[:, 3]
+        dx1, dx2 = dx[..., 0], dx[..., 1]
+        da = de @ n_ + F.ax1 * dx1 + F.ax2 * dx2 - (F.gamma * dth)[:, None]
+        dy0 = mu * (de @ o_) - F.k * dx2
+        dy1 = mu * (de @ t_) + F.k * dx1
+        c1 = 2 * (a * da - y0 * dy0 - y1 * dy1)
+        c2 = da * da - dy0 * dy0 - dy1 * dy1
+        dtg = F.beta * dth
+        b1 = 2 * (targ[:, None] * dtg[:, None] - (x1 * dx1 + x2 * dx2))
+        b2 = dtg[:, None] ** 2 - (dx1 * dx1 + dx2 * dx2)
+        e1 = -2 * (e * de).sum(1)
+        e2 = -(de * de).sum(1)
+
+        def barrier(al):
+            A = al[:, None]
+            sc = s + A * (c1 + A * c2)
+            aa = a + A * da
+            sbb = sb + A * (b1 + A * b2)
+            see = se + al * (e1 + al * e2)
+            ok = (aa > 0).all(1) & (sc > 0).all(1) & (sbb > 0).all(1) & (see > 0) & (targ + al * dtg > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                f = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sbb > 0, sbb, 1.0)).sum(1)
+                f -= np.log(np.where(see > 0, see, 1.0))
+                if spin is not None:
+                    lmm, lpp = aa - F.lin, aa + F.lin
+                    ok &= np.where(spin, (lmm > 0) & (lpp > 0), True).all(1)
+                    f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(1)
+            return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
+
+        f0 = barrier(np.zeros(N))
+        alpha = np.ones(N)
+        todo = active.copy()
+        decp = np.maximum(dec, 0.0)
+        for _ in range(60):
+            ft = barrier(alpha)
+            good = np.isfinite(ft) & (ft <= f0 - 0.25 * alpha * decp + 1e-13 * np.abs(f0))
+            todo &= ~good
+            if not todo.any():
+                break
+            alpha = np.where(todo, 0.5 * alpha, alpha)
+        alpha[todo] = 0.0
+        alpha[done] = 0.0
+        e = e + alpha[:, None] * de
+        th = th + alpha * dth
+        x = x + alpha[:, None, None] * dx
+        # phase 1 -> 2 as soon as w > 0
+        sw = active & (phase == 1) & (th > 0)
+        if sw.any():
+            phase[sw] = 2
+            F.gamma[sw], F.beta[sw], F.T[sw], F.sigma[sw] = 0.0, 1.0, 0.0, 1.0
+            t0 = np.hypot(x[sw, :, 0], x[sw, :, 1]).max(1)
+            th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
+            tau[sw] = np.maximum(th[sw], 1e-3) / nu
+            dec[sw] = np.inf
+            Hs[sw], GaGa[sw] = _rehess(F, D, sw)
+        cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
+        p1 = cen & (phase == 1)
+        # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
+        # that must sit on the rotation axis, delta_i = 0).  Relax zeta_i >= 0 to zeta_i >= -shift
+        # (shift <= 3 nu tau_stall) and continue with phase 2 from the current point
+        deg = p1 & (tau < tau_stall) & (th <= 0) & (th + 2 * nu * tau >= 0)
+        if deg.any():
+            phase[deg] = 2
+            F.shift[deg] = -th[deg] + nu * tau[deg]
+            F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
+            t0 = np.hypot(x[deg, :, 0], x[deg, :, 1]).max(1)
+            th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
+            tau[deg] = np.maximum(th[deg], 1e-3) / nu
+            Hs[deg], GaGa[deg] = _rehess(F, D, deg)
+            cen &= ~deg
+            p1 &= ~deg
+        inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
+        infeasible |= inf_now
+        done |= inf_now
+        p2 = cen & (phase == 2)
+        fin = p2 & (tau <= tau_min)
+        done |= fin
+        converged |= fin | inf_now
+        more = cen & ~done
+        tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
+    flush(np.ones(N, dtype=bool))
+    return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
+                     x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
+
+
+def _rehess(F, D, sel):
+    Hs, GaGa = F.subset(np.flatnonzero(sel)).hessians(D)
+    return Hs, GaGa
+
+
+@dataclass
+class VSolution:
+    """Solutions of the inner problem for N directions (scaled units)."""
+
+    phi: np.ndarray  # (N, 3), unit
+    v: np.ndarray  # (N,), inf when infeasible below the cap
+    gap: np.ndarray  # (N,), bound on v_returned - v_true
+    eps: np.ndarray  # (N, 3) translation of the centroid (scaled)
+    x: np.ndarray  # (N, m, 2) scaled offsets
+    tau: np.ndarray
+    converged: np.ndarray
+    iterations: int
+    relax: np.ndarray | None = None  # (N,) the relaxation zeta_i >= -relax of degenerate problems (0: none)
+
+
+def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 1e-12, tau_factor: float = 30.0,
+            center_tol: float = 1.0, final_tol: float = 1e-9, max_iter: int = 400, tau0: float = 0.1,
+            warm=None) -> VSolution:
+    r"""v(phi) for the directions ``phi`` (N, 3), below the scaled cap ``cap`` (phases 1 and 2).
+
+    ``tau_min`` is the final barrier weight (the bound on the error is ``gap = 2 nu tau_min``);
+    the centring stops at a squared Newton decrement ``center_tol`` (``final_tol`` at ``tau_min``).
+    ``warm = (eps, t, x, tau, relax)`` starts phase 2 from strictly feasible points (for the unit
+    ``phi``) of the problems relaxed by ``relax``.
+
+    A problem whose phase 1 ends with :math:`w^* = 0` within the barrier bound at ``tau_stall``
+    (feasible at most with an empty interior, e.g. when a contact must sit on the rotation axis) is
+    solved relaxed, :math:`\zeta_i \ge -r` with ``r = relax <= 3 nu tau_stall``: its ``v`` is then that of
+    the relaxed problem (at most the true one)."""
+    phi = np.asarray(phi, dtype=float)
+    phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
+    return _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm)
+
+
+def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float = 1e-11, tau_factor: float = 30.0,
+           center_tol: float = 1.0, final_tol: float = 1.0, max_iter: int = 200, tau_start: float = 1.0,
+           trust: float = 0.3, prune_rtol: float = -1e-9, stage_limit: int = 30,
+           travel_rtol: float = 0.05):
+    """Joint local solve over (epsilon, phi, t, x) from the phase-2 solutions ``idx`` of ``sol``.
+
+    A candidate is abandoned once its current (attained) ``t``, less its barrier allowance
+    ``2 nu tau``, exceeds the best finished one by more than ``prune_rtol`` (relative; the default
+    abandons those that can no longer beat it), and, before, once it exceeds the best current ``t`` of
+    all candidates by more than ``travel_rtol`` (a heuristic: it would have to travel to another
+    valley to win).
+    Returns the unit directions (K, 3), a mask of the candidates that reached ``tau_min`` centred,
+    their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
+    and the number of Newton iterations."""
+    phi0 = sol.phi[idx]
+    K = len(idx)
+    bt = _Batch(D, phi0, joint=True)
+    bt.trust = trust
+    if sol.relax is not None:
+        bt.shift = sol.relax[idx].copy()
+    g = np.zeros((K, 6))
+    g[:, 0:3] = sol.eps[idx]
+    g[:, 5] = sol.v[idx]
+    x = sol.x[idx].copy()
+    tau = np.maximum(sol.tau[idx], 1e-8) * tau_start
+    nu = D.nu
+    done = np.zeros(K, dtype=bool)
+    finished = np.zeros(K, dtype=bool)
+    stage_its = np.zeros(K, dtype=int)
+    it = 0
+    while not done.all() and it < max_iter:
+        it += 1
+        g, x, dec = bt.step(g, x, tau, ~done)
+        stage_its += 1
+        cen = ~done & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
+        stuck = ~done & ~cen & (stage_its > stage_limit)
+        if stuck.any():  # slow centring (flat valleys of v): give up if another finished, else move on
+            if finished.any():
+                done |= stuck
+            else:
+                cen |= stuck & (tau > tau_min)
+        fin = cen & (tau <= tau_min)
+        done |= fin
+        finished |= fin
+        # every candidate's t is attained (strictly feasible point): abandon those that can no
+        # longer come near the best one (heuristic slack ``travel_rtol`` for non-local descent), and
+        # once one has finished, those that cannot beat it
+        best_now = g[:, 5].min()
+        low = g[:, 5] - 2 * nu * tau
+        drop = ~done & (low > best_now * (1 + travel_rtol))
+        if finished.any():
+            drop |= ~done & (low > g[finished, 5].min() * (1 + prune_rtol))
+        done |= drop
+        more = cen & ~done
+        if more.any():
+            # re-centre the chart: phi = phi0 + B w normalised, scale e accordingly
+            phi = bt._phi(g)[more]
+            nrm = np.linalg.norm(phi, axis=1)
+            bt.phi0[more] = phi / nrm[:, None]
+            bt.B[more] = tangent_basis(bt.phi0[more])
+            g[more, 0:3] /= nrm[:, None]
+            bt.shift[more] /= nrm
+            g[more, 3:5] = 0.0
+            tau[more] = np.maximum(tau[more] / tau_factor, tau_min)
+            stage_its[more] = 0
+    phi = bt._phi(g)
+    nrm = np.linalg.norm(phi, axis=1)
+    # unit phi: e and the cone arguments scale by 1 / |phi|, and so does the relaxation
+    warm = (g[:, 0:3] / nrm[:, None], g[:, 5].copy(), x, tau, bt.shift / nrm)
+    return phi / nrm[:, None], finished, g[:, 5].copy(), warm, it
+
+
+@dataclass
+class SearchResult:
+    """Result of :func:`search` (original units)."""
+
+    value: float  # min over the sphere of v (inf when no direction is feasible below the cap)
+    phi: np.ndarray  # (3,) unit rotation direction
+    eps: np.ndarray  # (3,) translation at the original frame origin, for the unit phi
+    x: np.ndarray  # (m, 2) in-face offsets (original units)
+    gap: float  # bound on value - v(phi) (original units)
+    candidates: list  # (phi, v) of the refined local minima, best first
+    solves: int  # directions solved by the convex method
+    newton_iterations: int
+    refined: bool = True  # the joint local solve of the best candidate reached tau_min (centred to center_tol)
+    relax: float = 0.0  # relaxation zeta_i >= -relax of the best direction (scaled; 0 when exact)
+
+
+def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
+    fin = np.isfinite(v)
+    C = P @ P.T
+    nb = np.argsort(-C, axis=1)[:, 1 : k + 1]
+    vv = np.where(fin, v, np.inf)
+    loc = fin & (vv <= vv[nb].min(axis=1))
+    return np.flatnonzero(loc)
+
+
+def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: int = 48, n_local: int = 4, neighbours: int = 8,
+           coarse_tau: float = 1e-4, tau_min: float = 1e-12, refine_iter: int = 200, coarse_iter: int = 400,
+           tau0: float = 0.01, retry_tau: float = 1e-8) -> SearchResult:
+    """min over phi in S^2 of v(phi) below the scaled ``cap``: sample, refine the best local minima,
+    re-solve the convex problem at the refined directions that can still be the best."""
+    P = np.vstack([fibonacci_sphere(samples), normal_circles(D, circle_points)])
+    lb = relaxed_lower_bound(D, P)
+    keep = lb <= cap * (1 + 1e-9)  # the others are certainly infeasible below the cap
+    P = P[keep]
+    if len(P) == 0:
+        return SearchResult(np.inf, fibonacci_sphere(1)[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], 0, 0, True)
+    coarse = solve_v(D, P, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
+    its = coarse.iterations
+    solves = len(P)
+    loc = _neighbour_minima(P, coarse.v, neighbours)
+    if loc.size == 0:
+        return SearchResult(np.inf, P[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], solves, its, True)
+    loc = loc[np.argsort(coarse.v[loc])][:n_local]
+    phis, finished, tj, warm, it2 = refine(D, coarse, loc, tau_min=max(tau_min, 1e-11), max_iter=refine_iter)
+    its += it2
+    if not finished[np.argmin(tj)]:
+        # the best candidate did not converge (typically a degenerate, relaxed start that was poorly
+        # centred at the coarse accuracy): restart the local solves from better-centred convex solutions
+        sub = solve_v(D, P[loc], cap, tau_min=retry_tau, tau0=tau0)
+        its += sub.iterations
+        solves += len(loc)
+        ok = np.isfinite(sub.v)
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            p2, f2, t2, w2, it3 = refine(D, sub, idx, tau_min=max(tau_min, 1e-11), max_iter=refine_iter)
+            its += it3
+            phis, finished, tj = np.vstack([phis, p2]), np.concatenate([finished, f2]), np.concatenate([tj, t2])
+            warm = tuple(np.concatenate([a_, b_]) for a_, b_ in zip(warm, w2))
+    keep = tj <= tj.min() * 1.01 + 1e-12
+    final = solve_v(D, phis[keep], cap, tau_min=tau_min, warm=tuple(w_[keep] for w_ in warm))
+    its += final.iterations
+    solves += len(final.v)
+    order = np.argsort(final.v)
+    j = int(order[0])
+    L = D.L
+    phi = final.phi[j]
+    eps = final.eps[j] * L - _cross(phi, D.c)  # back to the original frame origin
+    cands = [(final.phi[i].copy(), float(final.v[i] * L)) for i in order if np.isfinite(final.v[i])]
+    return SearchResult(float(final.v[j] * L), phi.copy(), eps, final.x[j] * L, float(final.gap[j] * L), cands,
+                        solves, its, bool(finished[keep][j]), float(final.relax[j]))
