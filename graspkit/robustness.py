@@ -30,8 +30,9 @@ For a fixed motion ``u`` the contacts decouple:
 :math:`\sqrt{\mu^2q^2+\mu_s^2\varphi_n^2}`, :math:`\max(\mu q, \mu_s|\varphi_n|)`).  Its maximum over the
 disc is either the unconstrained maximiser (closed form) or on the circle (a 1-D search: a dense
 grid, then golden section).  The outer problem over the unit sphere has local maxima; it is solved by
-a dense deterministic sample of the sphere (plus ``random_starts`` seeded samples and the fixed-contact
-optimum at the nominal positions), then an ascent from the best distinct candidates that alternates
+a dense deterministic sample of the sphere (plus ``random_starts`` seeded samples, the fixed-contact
+optimum at the nominal positions and, on planar faces, the consistent motion of the structural
+:math:`\rho^s` search, :func:`_structural_seed`), then an ascent from the best distinct candidates that alternates
 (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
 :math:`\min_i g_i`, and its fixed points are KKT points of eq. (40).
@@ -133,6 +134,10 @@ class _Problem:
     # curved regions: the optimal motions of earlier runs of Algorithm 1 on this problem (other radii),
     # polished again as extra candidates (a continuation in rho for Algorithms 2-3)
     warm: list = dataclasses.field(default_factory=list, repr=False)
+    # seeds of Algorithm 1 that do not depend on rho, computed once per problem (Algorithms 2-3 run
+    # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum) and, on planar
+    # faces, ("structural", cap) (see _structural_seed)
+    seeds: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @property
     def curved(self) -> tuple[int, ...]:
@@ -546,6 +551,32 @@ def _check_rho(rho: Any, rho_U: float) -> float:
     return float(rho)
 
 
+def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
+    """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
+    when no rotation is consistent below the cap), cached per cap in ``P.seeds``.
+
+    It is consistent (every zeta_i >= 0) at every radius >= its own, so from there on it proves the
+    grasp not force-closure whatever the sphere sample sees: without it, Algorithm 1 on a random grasp
+    of soft-linear and hard contacts (tests/test_rho_s_structural.py, seed 7) missed the maximum at
+    rho = 2.92 > rho^s = 2.8959 and called the grasp force-closure.  Below its radius it is an ordinary
+    candidate, selected only when its value ranks among the best."""
+    from . import _rho_s_structural as st
+
+    rho_U = rho_upper(P.regions)
+    cap = 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho)
+    hit = P.seeds.get(("structural", cap))
+    if hit is None:
+        D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+        res = st.search(D, cap / D.L)
+        if math.isfinite(res.value):
+            u = np.concatenate([res.eps, res.phi])
+            hit = (u / np.linalg.norm(u))[None]
+        else:
+            hit = np.zeros((0, 6))
+        P.seeds[("structural", cap)] = hit
+    return hit
+
+
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float) -> RobustnessResult:
     tol = marginal_tol * P.scale
@@ -553,10 +584,13 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     pool = [base]
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
-    fc0 = force_closure(_grasp_at(P, P.r0), 1.0)  # P.grasp is already reduced
-    pool.append(fc0.motion[None])
+    if "nominal" not in P.seeds:
+        P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0).motion[None]  # P.grasp is already reduced
+    pool.append(P.seeds["nominal"])
     if P.curved and rho > 0.0:
         pool.append(_axis_seeds(P, rho))
+    elif rho > 0.0:
+        pool.append(_structural_seed(P, rho))
     U = np.vstack(pool)
     G, _ = _margins(P, U, rho, accurate=False)
     h = G.min(axis=1)

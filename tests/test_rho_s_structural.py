@@ -21,7 +21,7 @@ from graspkit import _rho_s_structural as st
 from graspkit.contact_regions import contact_regions
 from graspkit.contacts import ContactModel
 from graspkit.grasp import Grasp
-from graspkit.robustness import _problem, frictionless_grasp, rho_s, rho_s_curve
+from graspkit.robustness import _problem, frictionless_grasp, rho_s, rho_s_curve, zeta_star
 
 clarabel = pytest.importorskip("clarabel", reason="clarabel is in the test extra")
 
@@ -271,3 +271,18 @@ def test_random_grasp_attained():
     d = np.linalg.norm(r.worst_contacts - np.array([c.position for c in g.contacts]), axis=1)
     assert d.max() <= r.rho_s * (1 + 1e-12)
     assert zeta_definition(g, r.motion, r.worst_contacts).min() >= -1e-9
+
+
+def test_algorithm1_seeded_by_structural_motion_on_the_same_grasp():
+    # The same grasp: above rho^s = 2.895851 Algorithm 1 must find zeta* >= 0 (not force-closure).
+    # Its sphere sample alone missed the maximum at rho = 2.92 (zeta* = -3.5e-3, "force-closure"); the
+    # structural motion is now one of its candidates.  The value is attained (recomputed from the
+    # definitions at the returned motion and contacts, inside the regions).
+    g = _seeded_grasp(7)
+    z = zeta_star(g, 2.92)
+    assert not z.force_closure and z.zeta_star > 1e-3
+    assert zeta_definition(g, z.motion, z.worst_contacts).min() == pytest.approx(z.zeta_star, abs=1e-9)
+    d = np.linalg.norm(z.worst_contacts - np.array([c.position for c in g.contacts]), axis=1)
+    assert d.max() <= 2.92 * (1 + 1e-12)
+    # and below rho^s it is force-closure
+    assert zeta_star(g, 2.85).force_closure
