@@ -84,6 +84,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._wrench_sets import _sphere_points
+
 __all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult"]
 
 E_BALL = 1e3
@@ -197,12 +199,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def fibonacci_sphere(k: int) -> np.ndarray:
-    """``k`` nearly uniform deterministic points on the unit sphere, shape (k, 3)."""
-    i = np.arange(k) + 0.5
-    z = 1.0 - 2.0 * i / k
-    rxy = np.sqrt(np.maximum(0.0, 1.0 - z * z))
-    ang = np.pi * (3.0 - np.sqrt(5.0)) * i
-    return np.column_stack([rxy * np.cos(ang), rxy * np.sin(ang), z])
+    """``k`` nearly uniform deterministic points on the unit sphere, shape (k, 3) (Fibonacci lattice)."""
+    return _sphere_points(k)
 
 
 def normal_circles(D: StructuralData, k: int) -> np.ndarray:

@@ -874,3 +874,30 @@ def random_grasp(
     mus = rng.uniform(*mu, m)
     spins = rng.uniform(*mu_spin, m) * size
     return Grasp.from_arrays(pos, nrm, list(models), mu=list(mus), mu_spin=list(spins))
+
+
+#: Half extents of the box of the peer benchmark's recipe (``../shared/peers/dexnet_bench.py``).
+RECIPE_BOX = np.array([1.0, 0.6, 0.4])
+
+
+def sphere_grasps(rng: np.random.Generator, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` grasps of ``m`` contacts uniform on the unit sphere, inward normals: ((n, m, 3), (n, m, 3))."""
+    p = rng.normal(size=(n, m, 3))
+    p /= np.linalg.norm(p, axis=2, keepdims=True)
+    return p, -p
+
+
+def box_grasps(rng: np.random.Generator, n: int, m: int, half: Any = RECIPE_BOX) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` grasps of ``m`` contacts uniform (by area) on the box of half extents ``half``, inward normals."""
+    half = np.asarray(half, dtype=float)
+    pos = np.empty((n, m, 3))
+    nin = np.zeros((n, m, 3))
+    areas = np.array([half[1] * half[2], half[0] * half[2], half[0] * half[1]]).repeat(2)
+    for k in range(n):
+        for i, f in enumerate(rng.choice(6, size=m, p=areas / areas.sum())):
+            ax, sign = f // 2, (1.0 if f % 2 == 0 else -1.0)
+            u = rng.uniform(-1, 1, 3) * half
+            u[ax] = sign * half[ax]
+            pos[k, i] = u
+            nin[k, i, ax] = -sign
+    return pos, nin

@@ -13,30 +13,13 @@ import pytest
 
 from graspkit.batch import STAGES, _hard_screened, as_batch, batch_force_closure
 from graspkit.grasp import Grasp
-from graspkit.testing import random_rotation, reference_force_closure
+from graspkit.testing import RECIPE_BOX, box_grasps, random_rotation, reference_force_closure, sphere_grasps
 
 TOL = 1e-9
-BOX = np.array([1.0, 0.6, 0.4])
+BOX = RECIPE_BOX
 
 
-def sphere(rng, n, m):
-    p = rng.normal(size=(n, m, 3))
-    p /= np.linalg.norm(p, axis=2, keepdims=True)
-    return p, -p
-
-
-def box(rng, n, m):
-    pos = np.empty((n, m, 3))
-    nin = np.zeros((n, m, 3))
-    areas = np.array([BOX[1] * BOX[2], BOX[0] * BOX[2], BOX[0] * BOX[1]]).repeat(2)
-    for k in range(n):
-        for i, f in enumerate(rng.choice(6, size=m, p=areas / areas.sum())):
-            ax, sign = f // 2, (1.0 if f % 2 == 0 else -1.0)
-            u = rng.uniform(-1, 1, 3) * BOX
-            u[ax] = sign * BOX[ax]
-            pos[k, i] = u
-            nin[k, i, ax] = -sign
-    return pos, nin
+sphere, box = sphere_grasps, box_grasps  # the peer recipe's generators
 
 
 def screened(P, N, mu):
