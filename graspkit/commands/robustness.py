@@ -63,8 +63,9 @@ def _run(args: argparse.Namespace) -> int:
     elif args.rho_s:
         res = rb.rho_s(gf, args.kappa, method=args.method, upper=args.upper, seed=args.seed)
         doc.update(res.to_dict())
-        lines = [f"{gf.source}: rho^s = {res.rho_s:.6f} {units} (kappa = {args.kappa:g}, {res.method}, "
-                 f"{res.evaluations} runs of Algorithm 1)"]
+        how = (f"{res.solves} convex solves over rotation directions" if res.method == "direct"
+               else f"{res.evaluations} runs of Algorithm 1")
+        lines = [f"{gf.source}: rho^s = {res.rho_s:.6f} {units} (kappa = {args.kappa:g}, {res.method}, {how})"]
         if res.motion is not None and not res.limited_by_rho_U:
             lines.append("  u at rho^s = [" + ", ".join(f"{v:.6g}" for v in res.motion) + "]   [epsilon; phi]")
             lines += [f"  r{i + 1} = [" + ", ".join(f"{v:.4f}" for v in r) + "]" for i, r in enumerate(res.worst_contacts)]
