@@ -4,13 +4,14 @@ Everything is measured in this one process; the baseline is the paper-style bise
 (rho^U = 4, eps_rho = 1e-4, Table 1) run with graspkit's own Algorithm 1.  Printed:
 
 * Algorithm 1 (zeta*(4)): time per call, ratio to one bisection run, ratio to the issue's 20 ms target;
+  and at rho = 4 and 2 cold (the rho-independent seeds computed in the call) and warm (reused);
 * rho^s by the structural direct method (``method="direct"``, barrier gap <= 4e-9, no bisection):
   value, error against the exact 2.5, time (best and median of --repeat runs), the ratio
   bisection / direct, ratio to the 100 ms target; the bisection to 4e-9 (equal accuracy) and Brent's
   root finding on zeta* (the former direct method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
   the 3 s target;
-* zeta*(3) and rho^s from 20 seeds: the spreads (must be <= 1e-8).
+* zeta*(3), zeta*(4) and rho^s from 20 seeds: the spreads (must be <= 1e-8).
 
 Timings are wall-clock on a possibly shared machine; CPU times are printed beside them.
 
@@ -25,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspkit import robustness
 from graspkit.robustness import rho_s, rho_s_curve, zeta_star
 from graspkit.spec import load_grasp_file
 
@@ -57,6 +59,18 @@ def main() -> None:
     z, t1, _, c1 = timed(lambda: zeta_star(gf, 4.0), repeat=3)
     print(f"Alg. 1    zeta*(4) = {z.zeta_star:.6e}  {t1 * 1e3:.1f} ms (cpu {c1 * 1e3:.1f})   ratio to bisection "
           f"{t1 / t_bis:.4f}   ratio to 20 ms target {t1 / 0.020:.2f}  (paper 1.02 s)")
+    for rho in (4.0, 2.0):
+        # cold: the rho-independent seeds (nominal fixed-contact optimum, structural motion) computed
+        # in the call, as a first call on a grasp pays them; warm: reused from an earlier call
+        def cold(rho=rho):
+            getattr(robustness, "_SEED_CACHE", {}).clear()
+            return zeta_star(gf, rho)
+
+        zc, tc, mc, cc = timed(cold, repeat=args.repeat)
+        zw, tw, mw, cw = timed(lambda rho=rho: zeta_star(gf, rho), repeat=args.repeat)
+        print(f"Alg. 1    zeta*({rho:g}) = {zw.zeta_star:.10e}: cold best {tc * 1e3:.1f} ms (median {mc * 1e3:.1f}, "
+              f"cpu {cc * 1e3:.1f}), warm best {tw * 1e3:.1f} ms (median {mw * 1e3:.1f}, cpu {cw * 1e3:.1f})   "
+              f"ratio to 20 ms target: cold {tc / 0.020:.2f}, warm {tw / 0.020:.2f}")
 
     d, t_d, m_d, c_d = timed(lambda: rho_s(gf, method="direct", upper=4.0), repeat=args.repeat)
     print(f"direct    rho^s = {d.rho_s:.10f}  |rho^s - 2.5| = {abs(d.rho_s - 2.5):.1e}  gap {d.gap:.1e}  "
@@ -79,8 +93,9 @@ def main() -> None:
           f"ratio to 3 s target {t_c / 3.0:.2f}   limit {c.rho_s_limit:.6f} (form closure {c.form_closure}), "
           f"non-increasing {mono}")
 
-    vals = [zeta_star(gf, 3.0, seed=s).zeta_star for s in range(20)]
-    print(f"20 seeds  zeta*(3): spread {max(vals) - min(vals):.2e} (must be <= 1e-8), value {vals[0]:.8e}")
+    for rho in (3.0, 4.0):
+        vals = [zeta_star(gf, rho, seed=s).zeta_star for s in range(20)]
+        print(f"20 seeds  zeta*({rho:g}): spread {max(vals) - min(vals):.2e} (must be <= 1e-8), value {vals[0]:.8e}")
     rs = [rho_s(gf, upper=4.0, seed=s).rho_s for s in range(20)]
     print(f"20 seeds  rho^s (direct): spread {max(rs) - min(rs):.2e} (deterministic sample), value {rs[0]:.10f}")
     print("Example 2 (pipe, curved surfaces): method='direct' falls back to Brent there -- not timed here")

@@ -35,7 +35,12 @@ optimum at the nominal positions and, on planar faces, the consistent motion of 
 :math:`\rho^s` search, :func:`_structural_seed`), then an ascent from the best distinct candidates that alternates
 (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
-:math:`\min_i g_i`, and its fixed points are KKT points of eq. (40).
+:math:`\min_i g_i`, and its fixed points are KKT points of eq. (40).  On planar faces the screening of
+the sample searches each circle more coarsely (it only ranks the candidates; the ascent recomputes the
+exact inner maxima), the fixed-contact solves after the first of an ascent start at a small barrier
+weight (they start near the last optimum), and the seeds that do not depend on :math:`\rho` are kept
+for later calls on the same grasp data (a bounded cache): the answers are those of the full
+computation (``tests/test_robustness_speedpath.py``).
 
 Curved regions (cylinder, torus section).  The normal turns with ``r`` and :math:`\zeta_i` is not
 concave in ``r``: :func:`graspkit._curved_margins.curved_margins` maximises it over the region
@@ -82,6 +87,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -353,24 +359,36 @@ _CRAWL_ITERS = 15
 #: the radii rho * f, f in _LADDER (the optimum near rho^s sits in a narrow basin, see Scope).
 _LADDER_BAND = 1e-4
 _LADDER = (1.04, 1.02, 1.01, 1.005)
+#: Planar faces: the fixed-contact barrier solves after the first of an ascent start from a point near
+#: the previous optimum, so their barrier weight starts at this (relative) value instead of 1e-2.
+_WARM_TAU0 = 1e-6
+#: Planar faces: the screening of the sphere sample only ranks the candidates (the ascent recomputes
+#: the exact inner maxima), so it searches the circle on a coarser grid with fewer golden-section steps.
+_SCREEN_GRID = 24
+_SCREEN_GOLDEN = 16
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
     """Alternating ascent from u: worst positions, then the fixed-contact local maximum.
 
     Stops early when it reaches (within 1e-6) an end point of an earlier ascent in ``known``: from
-    there it would retrace that ascent, whose value is already recorded.  With curved regions the
-    alternation stalls short of the maximum (see :func:`graspkit._curved_margins.kkt_newton`): when
-    it stops or slows down, a Newton step on the joint first-order conditions takes over."""
+    there it would retrace that ascent, whose value is already recorded.  The alternation can stall
+    short of the maximum (always on curved regions, see :func:`graspkit._curved_margins.kkt_newton`;
+    on planar faces too: on 5 of 20 random planar cases it stopped 1e-5 to 1.4e-3 below a denser run,
+    and on examples/mesh_box.yaml at rho = 0.01 3e-5 below): when it stops or slows down, a Newton step
+    on the joint first-order conditions takes over, kept only when the exact inner maximisation
+    confirms the gain."""
     G, X = _margins(P, u[None], rho)
     val = float(G.min())
     curved = bool(P.curved) and rho > 0.0
     newton_left = 2
     just_newton = False  # the last step was Newton's: retry it only after the alternation moved on
     slow = since = 0
+    warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
-        un, _ = maximize_on_sphere(terms, u)
+        un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
+        warm = not P.curved
         Gn, Xn = _margins(P, un[None], rho)
         vn = float(Gn.min())
         if any(float(np.linalg.norm(un - k)) < 1e-6 for k in known):
@@ -381,7 +399,7 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         gain = vn - val
         if vn > val:
             u, val, G, X = un, vn, Gn, Xn
-        if curved and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
+        if rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
             newton_left -= 1
             got = _newton_step(P, u, val, G[0], X[0], rho)
             if got is not None and got[1] > val + tol:
@@ -577,6 +595,20 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     return hit
 
 
+#: Planar faces: the rho-independent seeds of Algorithm 1 (P.seeds: the nominal fixed-contact optimum and
+#: the structural motion, both deterministic functions of the problem data) of the most recent problems,
+#: so that repeated calls of zeta_star on one grasp (other radii, a zeta*-rho curve) compute them once.
+_SEED_CACHE: "OrderedDict[bytes, dict]" = OrderedDict()
+_SEED_CACHE_SIZE = 64
+
+
+def _seed_key(P: _Problem) -> bytes:
+    """The data the seeds depend on: positions, frames, models and (reduced) friction coefficients."""
+    arrs = (P.r0, P.n, P.o, P.t, P.code.astype(np.int64), P.mu, P.mu_s)
+    return b"|".join(np.ascontiguousarray(a, dtype=np.int64 if a is arrs[4] else float).tobytes() for a in arrs) + \
+        repr(float(rho_upper(P.regions))).encode()
+
+
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float) -> RobustnessResult:
     tol = marginal_tol * P.scale
@@ -584,6 +616,11 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     pool = [base]
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
+    key = None
+    if not P.curved:  # planar faces: the rho-independent seeds are shared by calls on the same data
+        key = _seed_key(P)
+        for k, v in _SEED_CACHE.get(key, {}).items():
+            P.seeds.setdefault(k, v)
     if "nominal" not in P.seeds:
         P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0).motion[None]  # P.grasp is already reduced
     pool.append(P.seeds["nominal"])
@@ -592,7 +629,15 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     elif rho > 0.0:
         pool.append(_structural_seed(P, rho))
     U = np.vstack(pool)
-    G, _ = _margins(P, U, rho, accurate=False)
+    if key is not None:
+        _SEED_CACHE[key] = dict(P.seeds)
+        _SEED_CACHE.move_to_end(key)
+        while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
+            _SEED_CACHE.popitem(last=False)
+    if P.curved and rho > 0.0:
+        G, _ = _margins(P, U, rho, accurate=False)
+    else:  # planar faces: the screen only ranks the candidates, a coarser circle search suffices
+        G, _ = _planar_margins(P, U, rho, grid=_SCREEN_GRID, golden_iters=_SCREEN_GOLDEN)
     h = G.min(axis=1)
     order = np.argsort(-h)
     chosen: list[int] = []

@@ -901,3 +901,18 @@ def box_grasps(rng: np.random.Generator, n: int, m: int, half: Any = RECIPE_BOX)
             pos[k, i] = u
             nin[k, i, ax] = -sign
     return pos, nin
+
+
+def seeded_planar_face_grasp(index: int) -> Grasp:
+    """Grasp ``index`` of a fixed seeded stream of random spatial grasps for the robustness tests:
+    3-7 contacts in [-10, 10]^3, inward normals roughly towards the origin, models drawn from all four
+    (frictionless 0.3, hard 0.4, soft elliptic 0.15, soft linear 0.15), mu in [0.2, 1], mu_spin in
+    [0.5, 3].  As a bare grasp every contact lies on the unbounded plane through it."""
+    rng = np.random.default_rng(11)
+    for _ in range(index + 1):
+        m = rng.integers(3, 8)
+        pos = rng.uniform(-1, 1, size=(m, 3))
+        inward = -pos + 0.5 * rng.normal(size=(m, 3))
+        models = list(rng.choice(["frictionless", "hard", "soft_elliptic", "soft_linear"], size=m, p=[0.3, 0.4, 0.15, 0.15]))
+        mu, ms = list(rng.uniform(0.2, 1.0, m)), list(rng.uniform(0.5, 3, m))
+    return Grasp.from_arrays(pos * 10, inward, models, mu=mu, mu_spin=ms)

@@ -21,6 +21,7 @@ from graspkit import _rho_s_structural as st
 from graspkit.contact_regions import contact_regions
 from graspkit.contacts import ContactModel
 from graspkit.grasp import Grasp
+from graspkit.testing import seeded_planar_face_grasp
 from graspkit.robustness import _problem, frictionless_grasp, rho_s, rho_s_curve, zeta_star
 
 clarabel = pytest.importorskip("clarabel", reason="clarabel is in the test extra")
@@ -246,16 +247,7 @@ def test_curved_regions_fall_back_to_brent():
         assert r.method == "brent"
 
 
-def _seeded_grasp(index):
-    """Grasp ``index`` of a seeded stream of random planar-face grasps (3-7 contacts, all models)."""
-    rng = np.random.default_rng(11)
-    for k in range(index + 1):
-        m = rng.integers(3, 8)
-        pos = rng.uniform(-1, 1, size=(m, 3))
-        inward = -pos + 0.5 * rng.normal(size=(m, 3))
-        models = list(rng.choice(["frictionless", "hard", "soft_elliptic", "soft_linear"], size=m, p=[0.3, 0.4, 0.15, 0.15]))
-        mu, ms = list(rng.uniform(0.2, 1.0, m)), list(rng.uniform(0.5, 3, m))
-    return Grasp.from_arrays(pos * 10, inward, models, mu=mu, mu_spin=ms)
+_seeded_grasp = seeded_planar_face_grasp  # graspkit.testing: the seeded stream of random planar-face grasps
 
 
 def test_random_grasp_attained():
