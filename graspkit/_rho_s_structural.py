@@ -235,6 +235,24 @@ def tangent_basis(phi: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- the barrier
 
 
+def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
+    """Batched Armijo backtracking: per problem the first ``alpha`` in 1, 1/2, 1/4, ... (60 halvings)
+    with ``fun(alpha) <= fun(0) - alpha dec / 4`` (a finite value), for the problems in ``todo``; 0
+    where none is found."""
+    f0 = fun(np.zeros(len(dec)))
+    alpha = np.ones(len(dec))
+    todo = todo.copy()
+    for _ in range(60):
+        ft = fun(alpha)
+        good = np.isfinite(ft) & (ft <= f0 - 0.25 * alpha * dec + 1e-13 * np.abs(f0))
+        todo &= ~good
+        if not todo.any():
+            break
+        alpha = np.where(todo, 0.5 * alpha, alpha)
+    alpha[todo] = 0.0
+    return alpha
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -447,17 +465,8 @@ class _Batch:
                 v -= np.log(np.where(se > 0, se, 1.0))
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
-        f0 = f(np.zeros(self.N))
-        alpha = np.ones(self.N)
-        todo = active.copy()
-        for _ in range(60):
-            ft = f(alpha)
-            good = np.isfinite(ft) & (ft <= f0 - 0.25 * alpha * decpos + 1e-13 * np.abs(f0))
-            todo &= ~good
-            if not todo.any():
-                break
-            alpha = np.where(todo, 0.5 * alpha, alpha)
-        alpha[todo | ~active] = 0.0
+        alpha = _backtrack(f, decpos, active)
+        alpha[~active] = 0.0
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
 
@@ -656,18 +665,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
                     f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(1)
             return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
 
-        f0 = barrier(np.zeros(N))
-        alpha = np.ones(N)
-        todo = active.copy()
-        decp = np.maximum(dec, 0.0)
-        for _ in range(60):
-            ft = barrier(alpha)
-            good = np.isfinite(ft) & (ft <= f0 - 0.25 * alpha * decp + 1e-13 * np.abs(f0))
-            todo &= ~good
-            if not todo.any():
-                break
-            alpha = np.where(todo, 0.5 * alpha, alpha)
-        alpha[todo] = 0.0
+        alpha = _backtrack(barrier, np.maximum(dec, 0.0), active)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
