@@ -916,3 +916,19 @@ def seeded_planar_face_grasp(index: int) -> Grasp:
         models = list(rng.choice(["frictionless", "hard", "soft_elliptic", "soft_linear"], size=m, p=[0.3, 0.4, 0.15, 0.15]))
         mu, ms = list(rng.uniform(0.2, 1.0, m)), list(rng.uniform(0.5, 3, m))
     return Grasp.from_arrays(pos * 10, inward, models, mu=mu, mu_spin=ms)
+
+
+def attained_zeta(grasp: Grasp, u: Any, positions: Any, kappa: float = 1.0) -> np.ndarray:
+    r""":math:`\zeta_i(u, r_i)` with contact ``i`` moved to ``positions[i]`` (its normal kept: a planar
+    face), recomputed from each moved contact's grasp-matrix block (eqs. 3-5) and
+    :func:`graspkit.contacts.zeta` (eq. 14) with friction divided by ``kappa``: the value a returned
+    motion and worst-case placement of :func:`graspkit.robustness.zeta_star` attain, shape (m,)."""
+    from .contacts import zeta
+
+    u = np.asarray(u, dtype=float)
+    out = []
+    for c, r in zip(grasp.reduced(kappa).contacts, np.asarray(positions, dtype=float)):
+        moved = Grasp.from_arrays([r], [c.normal], [c.model.value], mu=c.mu or None, mu_spin=c.mu_spin or None)
+        d = moved.contacts[0].wrench_basis().T @ u
+        out.append(float(zeta(c.model, d, c.mu, c.mu_spin)))
+    return np.array(out)

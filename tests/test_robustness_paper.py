@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 from graspkit.contact_regions import contact_regions, rho_upper
-from graspkit.contacts import zeta as contact_zeta
-from graspkit.grasp import Grasp
+from graspkit.testing import attained_zeta
 from graspkit.robustness import rho_s, zeta_star
 from graspkit.spec import load_grasp_file
 
@@ -28,14 +27,7 @@ def wedge_file():
     return load_grasp_file(EXAMPLES / "wedge.yaml")
 
 
-def attained(grasp: Grasp, u: np.ndarray, positions: np.ndarray, kappa: float = 1.0) -> np.ndarray:
-    """zeta_i(u, r_i) recomputed from the grasp matrix blocks (eqs. 3-5, 14) and contacts.zeta."""
-    out = []
-    for c, r in zip(grasp.reduced(kappa).contacts, positions):
-        moved = Grasp.from_arrays([r], [c.normal], [c.model.value], mu=c.mu or None, mu_spin=c.mu_spin or None)
-        d = moved.contacts[0].wrench_basis().T @ u
-        out.append(float(contact_zeta(c.model, d, c.mu, c.mu_spin)))
-    return np.array(out)
+attained = attained_zeta  # graspkit.testing: zeta_i recomputed at (u*, r_i*) from the grasp-matrix blocks
 
 
 @pytest.fixture(scope="module")

@@ -20,9 +20,7 @@ import numpy as np
 import pytest
 
 from graspkit import robustness
-from graspkit.contacts import zeta as contact_zeta
-from graspkit.grasp import Grasp
-from graspkit.testing import seeded_planar_face_grasp
+from graspkit.testing import attained_zeta, seeded_planar_face_grasp
 from graspkit.robustness import zeta_star
 from graspkit.spec import load_grasp_file
 
@@ -32,14 +30,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 _seeded_grasp = seeded_planar_face_grasp  # graspkit.testing: the seeded stream of random planar-face grasps
 
 
-def attained(grasp: Grasp, u: np.ndarray, positions: np.ndarray, kappa: float = 1.0) -> np.ndarray:
-    """zeta_i(u, r_i) recomputed from the grasp matrix blocks (eqs. 3-5, 14) and contacts.zeta."""
-    out = []
-    for c, r in zip(grasp.reduced(kappa).contacts, positions):
-        moved = Grasp.from_arrays([r], [c.normal], [c.model.value], mu=c.mu or None, mu_spin=c.mu_spin or None)
-        d = moved.contacts[0].wrench_basis().T @ u
-        out.append(float(contact_zeta(c.model, d, c.mu, c.mu_spin)))
-    return np.array(out)
+attained = attained_zeta  # graspkit.testing: zeta_i recomputed at (u*, r_i*) from the grasp-matrix blocks
 
 
 def _check(source, grasp, rho, kappa):
