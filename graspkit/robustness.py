@@ -815,6 +815,7 @@ class RhoSResult:
     candidates: tuple[dict[str, Any], ...] = ()
     solves: int = 0
     note: str = ""
+    rest: tuple[int, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         d = {
@@ -837,10 +838,24 @@ class RhoSResult:
                 "offsets": np.asarray(self.offsets).tolist(),
                 "certificate": float(self.certificate),
                 "gap": float(self.gap),
-                "candidates": [{"phi": [float(v) for v in c["phi"]], "rho": float(c["rho"])} for c in self.candidates],
+                "candidates": [_plain(c) for c in self.candidates],
                 "solves": int(self.solves),
+                "rest": [int(i) for i in self.rest],
             })
         return d
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready copy of a candidate record (arrays and tuples to lists, numbers to float)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_, str)):
+        return value if isinstance(value, str) else bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    return float(value)
 
 
 def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int) -> RhoSResult:
@@ -872,8 +887,44 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
                       candidates=cands, solves=res.solves, note=note)
 
 
+def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rtol: float,
+                         curved_kw: dict[str, Any]) -> RhoSResult:
+    """The direct method with curved regions (see :mod:`graspkit._rho_s_curved`).  ``note`` is set
+    when its own checks fail (no attained candidate, or no consistent motion found below ``upper``
+    while Algorithm 1 finds the grasp not force-closure there); the caller then runs Brent's method."""
+    from . import _rho_s_curved as cv
+
+    rho_U = rho_upper(P.regions)
+    fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+    if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
+        return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
+    try:
+        res = cv.direct_rho_s(P.regions, P.code, P.mu, P.mu_s, upper, scale=P.scale, zeta_rtol=zero_rtol,
+                              **curved_kw)
+    except SpecError as exc:  # e.g. a region the charts do not support
+        return RhoSResult(math.nan, 1.0, "direct", upper, False, (), 1, (math.nan, math.nan), rho_U,
+                          note=f"direct: {exc}")
+    cands = tuple(dict(c) for c in res.candidates)
+    if res.motion is None:
+        # nothing consistent below upper: force-closure at upper (step 2), confirmed by Algorithm 1
+        z = _zeta(P, upper, **zkw).zeta_star
+        if z < -zero_rtol * P.scale:
+            return RhoSResult(upper, 1.0, "direct", upper, True, (), 2, (upper, upper), rho_U, candidates=cands,
+                              solves=len(cands))
+        return RhoSResult(math.nan, 1.0, "direct", upper, False, (), 2, (math.nan, math.nan), rho_U,
+                          candidates=cands, solves=len(cands),
+                          note="direct: no consistent motion found below upper, but Algorithm 1 finds one at upper")
+    offsets = res.params.copy()
+    for i in P.curved:
+        offsets[i] = res.params[i] - P.surface_regions[i].params0
+    note = "" if res.released else "direct: releasing the contacts at rest lowered the value (not a local minimum)"
+    return RhoSResult(res.value, 1.0, "direct", upper, False, (), 1, (res.value, res.value), rho_U, motion=res.motion,
+                      worst_contacts=res.positions, offsets=offsets, certificate=float(res.zeta.min() / P.scale),
+                      candidates=cands, solves=len(cands), note=note, rest=res.rest)
+
+
 def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
-           sphere_samples: int = 300, n_local: int = 4) -> RhoSResult:
+           sphere_samples: int = 300, n_local: int = 4, curved_kw: dict[str, Any] | None = None) -> RhoSResult:
     note = ""
     if method == "direct":
         if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
@@ -888,7 +939,14 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
                                            "(Algorithm 1 missed the consistent motion returned here)")
             return dataclasses.replace(b, note=res.note + "; Brent's method used")
         else:
-            note = "direct: curved regions (zeta_i not concave in the position); Brent's method used"
+            res = _rho_s_curved_direct(P, upper, zkw, zero_rtol, curved_kw or {})
+            if not res.note:
+                return res
+            b = _rho_s(P, "brent", upper, tol_rho, zkw, zero_rtol)
+            if res.motion is not None and res.rho_s < b.rho_s:
+                # the direct value is attained (an upper bound of rho^s) and smaller: Algorithm 1 missed
+                return dataclasses.replace(res, note=res.note + f"; Brent's method gave the larger {b.rho_s:.10g}")
+            return dataclasses.replace(b, note=res.note + "; Brent's method used")
         method = "brent"
     evals = 0
     rho_U = rho_upper(P.regions)

@@ -1,0 +1,713 @@
+r"""A direct method for :math:`\rho^s` with curved contact regions (paper 003, Algorithm 2 without bisection).
+
+:math:`\zeta^*(\rho) \ge 0` (not force-closure) exactly when some motion ``u = [epsilon; phi] != 0`` and
+points :math:`r_i \in S_i` with :math:`\|r_i - r_{0i}\| \le \rho` have :math:`\zeta_i(u, r_i) \ge 0` for
+every contact (:math:`\zeta_i` is positively homogeneous in ``u``).  Hence, without any root finding on
+:math:`\zeta^*`,
+
+.. math:: \rho^s = \min_{u \ne 0}\ \max_i d_i(u),\qquad
+          d_i(u) = \min\{\|r - r_{0i}\| : r \in S_i,\ \zeta_i(u, r) \ge 0\},
+
+equivalently the non-linear program :math:`\min t` over ``(u, p_1..p_m, t)`` subject to
+:math:`\|S_i(p_i) - r_{0i}\|^2 \le t^2`, :math:`\zeta_i(u, S_i(p_i)) \ge 0`, :math:`\|u\| = 1`
+(``p_i`` the surface parameters, or the in-face coordinates on a planar face).  It is not convex: a
+deterministic global screening picks the starts of local solves.
+
+Contacts at rest
+----------------
+A contact at rest (:math:`\delta_i = \varepsilon + \varphi\times r_i = 0`, the apex of its cone, where
+:math:`\zeta_i` is not differentiable) lies on the zero-pitch screw axis of the motion.  Such
+optima are the rule, not the exception: on the pipe of Example 2 the optimum at
+:math:`\rho^s = 1.8879510` has C1 and C3 at rest, the motion being a rotation about the line through
+them, and C2 slipping on the boundary of its region.  The local problem is therefore solved in
+*modes* by the set ``rest`` of contacts held at rest, with the motion parametrised so that they are:
+
+* ``rest = ()``: ``u`` free with :math:`\|u\|^2 = 1`;
+* ``rest = (j,)``: :math:`u = [r_j\times\varphi;\ \varphi]`, :math:`\|\varphi\|^2 = 1` (a rotation
+  about an axis through :math:`r_j`);
+* ``rest = (j, k)``: :math:`u = \pm[r_j \times r_k;\ r_k - r_j]` (the rotation about the line through
+  :math:`r_j` and :math:`r_k`), no motion variables at all.
+
+The contacts at rest carry only their distance constraint (their :math:`\zeta` is 0); the others
+carry the smooth pieces of :math:`\zeta_i \ge 0` (hard: :math:`d_n - \mu\|n\times\delta\| \ge 0`; soft
+elliptic: :math:`d_n - \sqrt{\mu^2 q^2 + \mu_s^2 d_s^2} \ge 0`; soft linear: three pieces, the
+``max`` split; frictionless: :math:`d_n \ge 0`).  Each mode is solved by SLSQP with analytic
+gradients in the variables ``tau = t^2``, ``q_i`` (the parameter offsets scaled to length),
+motion variables, in a centred frame of unit size.
+
+Screening and refinement
+------------------------
+Every contact gets a grid of points on concentric boundary curves (the exact distance levels of
+:class:`graspkit._curved_margins.CurvedPatch`, or circles on a face) and the centre, with its
+rows of the linear maps ``u -> (n^T delta, o^T delta, t^T delta, phi^T n)`` at those points, so
+:math:`\zeta_i` on the grid for many motions is a few matrix products.  The screened value of a
+motion is :math:`\max_i \hat d_i(u)`, :math:`\hat d_i` the smallest grid distance with
+:math:`\zeta_i \ge 0` (an over-estimate of :math:`d_i`).  Candidates: a deterministic sample of the
+unit sphere :math:`S^5` (mode ``()``) and the rotations about the lines through two grid points on
+the same level (mode ``(j, k)``; both senses).  The best distinct candidates are solved locally;
+from each local solution, contacts found near rest are put at rest and the mode re-solved, and the
+solution of a rest mode is polished again with its contacts released (``()`` and one rest
+contact) -- a local-optimality check across the kink.
+
+What the answer is
+------------------
+Every value returned is attained: an explicit unit motion and explicit contact positions on the
+surfaces, at which :math:`\zeta_i` is recomputed exactly
+(:func:`graspkit._curved_margins.zeta_values`), after a feasibility restoration step for the
+slipping contacts (rounding); the value is :math:`\max_i\|r_i - r_{0i}\|` of those positions.  So it
+is an upper bound of :math:`\rho^s` up to rounding.  That it is the minimum rests on the screening
+(not certified): a local minimum (SLSQP's first-order conditions, and no descent when the rest
+contacts are released) of the best basin found.  The caller falls back to Brent's method on
+:math:`\zeta^*` when no candidate passes the checks.
+
+References
+----------
+Y. Zheng and W.-H. Qian, "Coping with the grasping uncertainties in force-closure analysis", IJRR
+24(4), 2005: eqs. (11)-(14), (40), Algorithm 2, section 6, Example 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SpecError
+
+__all__ = ["Chart", "make_charts", "CurvedRhoS", "direct_rho_s"]
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """The matrix of ``v -> a x v``."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+# ----------------------------------------------------------------------------- charts
+
+
+@dataclass(frozen=True, eq=False)
+class Chart:
+    r"""One contact's surface in the centred unit frame ``r' = (r - c) / L``, in scaled offsets ``q``.
+
+    ``q`` (2,) are the parameter offsets from the nominal ones scaled to (unit-frame) length:
+    cylinder :math:`(\theta, s) = (\theta_0 + q_1 L/R,\ s_0 + q_2 L)`; torus :math:`(\phi, \psi) =
+    (\phi_0 + q_1 L/r,\ \psi_0 + q_2 L/(R + r\cos\phi_0))`; planar face :math:`x = L q` (in-face
+    coordinates along ``(o, t)``).  At ``q = 0`` the point is the nominal contact.
+
+    Attributes
+    ----------
+    kind : {"plane", "cylinder", "torus"}
+    center, axis, x_axis, y_axis : ndarray (3,)
+        Unit-frame geometry (plane: ``center`` = nominal point, ``x_axis, y_axis`` = ``o, t``,
+        ``axis`` = ``n``).
+    big, small : float
+        Cylinder radius / torus major radius, torus minor radius (unit frame).
+    p0 : ndarray (2,)
+        Nominal parameters (original units).
+    pscale : ndarray (2,)
+        ``dp / dq``: the original parameters are ``p0 + pscale * q``.
+    r0 : ndarray (3,)
+        Nominal point (unit frame).
+    sheet : float
+        Bound on ``|q_1|`` keeping the tube angle within pi of the nominal one (inf on a face).
+    valid : float
+        Radii (unit frame) below which the region is a single patch of the tube (``2 r``, on a
+        torus also ``2 (R - r)``; inf on a face).
+    """
+
+    kind: str
+    center: np.ndarray
+    axis: np.ndarray
+    x_axis: np.ndarray
+    y_axis: np.ndarray
+    big: float
+    small: float
+    p0: np.ndarray
+    pscale: np.ndarray
+    r0: np.ndarray
+    sheet: float
+    valid: float
+
+    def _angles(self, q: np.ndarray):
+        return self.p0[0] + q[..., 0] * self.pscale[0], self.p0[1] + q[..., 1] * self.pscale[1]
+
+    def frames(self, q: np.ndarray):
+        """Points, inward normals and first tangents at offsets ``q`` (..., 2), each (..., 3)."""
+        q = np.asarray(q, dtype=float)
+        if self.kind == "plane":
+            r = self.center + q[..., 0:1] * self.x_axis + q[..., 1:2] * self.y_axis
+            sh = r.shape
+            return r, np.broadcast_to(self.axis, sh), np.broadcast_to(self.x_axis, sh)
+        a, b = self._angles(q)
+        a, b = a[..., None], b[..., None]
+        ca, sa = np.cos(a), np.sin(a)
+        if self.kind == "cylinder":
+            e = ca * self.x_axis + sa * self.y_axis
+            r = self.center + (b / self.pscale[1]) * self.axis + self.big * e
+            return r, -e, -sa * self.x_axis + ca * self.y_axis
+        w = np.cos(b) * self.x_axis + np.sin(b) * self.y_axis
+        r = self.center + (self.big + self.small * ca) * w + (self.small * sa) * self.axis
+        return r, -(ca * w + sa * self.axis), -sa * w + ca * self.axis
+
+    def jet(self, q: np.ndarray):
+        """Point, normal and their derivatives in ``q`` at one offset: r, n (3,), dr, dn (3, 2)."""
+        if self.kind == "plane":
+            return (self.center + q[0] * self.x_axis + q[1] * self.y_axis, self.axis,
+                    np.column_stack([self.x_axis, self.y_axis]), np.zeros((3, 2)))
+        a, b = self._angles(q)
+        ca, sa = math.cos(a), math.sin(a)
+        if self.kind == "cylinder":
+            e = ca * self.x_axis + sa * self.y_axis
+            o = -sa * self.x_axis + ca * self.y_axis
+            r = self.center + (b / self.pscale[1]) * self.axis + self.big * e
+            return r, -e, np.column_stack([o, self.axis]), np.column_stack([-o / self.big, np.zeros(3)])
+        cb, sb = math.cos(b), math.sin(b)
+        w = cb * self.x_axis + sb * self.y_axis
+        wp = -sb * self.x_axis + cb * self.y_axis
+        o = -sa * w + ca * self.axis
+        ring = self.big + self.small * ca
+        k2 = self.pscale[1]  # d psi / d q2 = 1 / (R + r cos phi0)
+        r = self.center + ring * w + (self.small * sa) * self.axis
+        n = -(ca * w + sa * self.axis)
+        return r, n, np.column_stack([o, ring * k2 * wp]), np.column_stack([-o / self.small, -ca * k2 * wp])
+
+    def params(self, q: np.ndarray) -> np.ndarray:
+        """Original parameters (surface parameters, or in-face coordinates) at offsets ``q`` (..., 2)."""
+        return self.p0 + np.asarray(q, dtype=float) * self.pscale
+
+    def level_curve(self, rho: float, k: int) -> np.ndarray:
+        """``k`` offsets ``q`` (k, 2) on the curve at unit-frame distance ``rho`` from the nominal point
+        (the boundary of the region of radius ``rho``; exact distance, as in
+        :meth:`graspkit._curved_margins.CurvedPatch.boundary`)."""
+        g = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+        if self.kind == "plane":
+            return rho * np.column_stack([np.cos(g), np.sin(g)])
+        tube = self.big if self.kind == "cylinder" else self.small
+        P = 2.0 * math.asin(min(rho / (2.0 * tube), 1.0))
+        sh, ch = np.sin(0.5 * g) ** 2, np.cos(0.5 * g) ** 2
+        rest = 4.0 * tube * tube * np.maximum(np.sin(P * sh) * np.sin(P * ch), 0.0)  # rho^2 - 4a^2 sin^2(dp1/2)
+        da = P * np.cos(g)
+        if self.kind == "cylinder":
+            W = np.sqrt(rest)  # unit-frame axial half-width
+            return np.column_stack([da * tube, np.sign(np.sin(g)) * W])
+        c0 = math.cos(self.p0[0])
+        B = 2.0 * (self.big + self.small * np.cos(self.p0[0] + da)) * (self.big + self.small * c0)
+        W = 2.0 * np.arcsin(np.minimum(np.sqrt(rest / (2.0 * B)), 1.0))  # half-width in psi
+        return np.column_stack([da * tube, np.sign(np.sin(g)) * W / self.pscale[1]])
+
+
+def make_charts(regions, c: np.ndarray, L: float) -> list[Chart]:
+    """The :class:`Chart` of every region (PlanarRegion or SurfaceRegion on a cylinder or a torus)
+    in the frame centred at ``c`` with unit ``L``."""
+    out = []
+    for i, reg in enumerate(regions):
+        if hasattr(reg, "surface"):
+            s = reg.surface
+            name = type(s).__name__
+            p0 = np.asarray(reg.params0, dtype=float)
+            C = (np.asarray(s.center, float) - c) / L
+            A, X, Y = (np.asarray(v, float) for v in (s.axis, s.x_axis, s.y_axis))
+            if name == "Cylinder":
+                R = float(s.radius) / L
+                ch = Chart("cylinder", C, A, X, Y, R, 0.0, p0, np.array([1.0 / R, L]), np.zeros(3), math.pi * R, 2.0 * R)
+            elif name == "TorusSection":
+                R, a = float(s.major_radius) / L, float(s.minor_radius) / L
+                ch = Chart("torus", C, A, X, Y, R, a, p0, np.array([1.0 / a, 1.0 / (R + a * math.cos(p0[0]))]),
+                           np.zeros(3), math.pi * a, min(2.0 * a, 2.0 * (R - a)))
+            else:
+                raise SpecError(f"contacts[{i}]: regions on {name} surfaces are not supported by the direct method")
+        else:
+            fr = np.asarray(reg.frame, float)
+            ch = Chart("plane", (np.asarray(reg.center, float) - c) / L, fr[:, 0], fr[:, 1], fr[:, 2], 0.0, 0.0,
+                       np.zeros(2), np.array([L, L]), np.zeros(3), math.inf, math.inf)
+        r0 = ch.frames(np.zeros(2))[0]
+        out.append(Chart(ch.kind, ch.center, ch.axis, ch.x_axis, ch.y_axis, ch.big, ch.small, ch.p0, ch.pscale, r0,
+                         ch.sheet, ch.valid))
+    return out
+
+
+# ----------------------------------------------------------------------------- screening
+
+
+@dataclass(frozen=True, eq=False)
+class _Grid:
+    """Screening grid of one contact: offsets ``q`` (K, 2), distances (K,) (non-decreasing, the
+    nominal point first), and the rows (K, 6) of ``u -> n^T delta``, ``o^T delta``, ``t^T delta`` and
+    ``phi^T n`` at the points (unit frame)."""
+
+    q: np.ndarray
+    dist: np.ndarray
+    wn: np.ndarray
+    wo: np.ndarray
+    wt: np.ndarray
+    ws: np.ndarray
+
+
+def _grid(ch: Chart, levels: np.ndarray, k: int) -> _Grid:
+    q = np.vstack([np.zeros((1, 2))] + [ch.level_curve(float(rho), k) for rho in levels])
+    dist = np.concatenate([[0.0], np.repeat(levels, k)])
+    r, n, o = ch.frames(q)
+    t = np.cross(n, o)
+    row = lambda v: np.hstack([v, np.cross(r, v)])  # noqa: E731  (v . delta = [v; r x v] . u)
+    return _Grid(q, dist, row(n), row(o), row(t), np.hstack([np.zeros_like(n), n]))
+
+
+def _zeta_grid(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
+    """zeta_i at every grid point for motions U (N, 6) (unit frame): (N, K)."""
+    dn = U @ G.wn.T
+    if code == 0:
+        return dn
+    q = np.hypot(U @ G.wo.T, U @ G.wt.T)
+    if code == 1:
+        return dn - mu * q
+    s = U @ G.ws.T
+    if code == 2:
+        return dn - np.hypot(mu * q, ms * s)
+    return dn - np.maximum(mu * q, ms * np.abs(s))
+
+
+def _screen_dist(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float, chunk: int = 2048,
+                 weight: float = 1.0) -> np.ndarray:
+    r"""The grid estimate of d_i(u), (N,): :math:`\min_k (	ext{dist}_k + w\max(0, -\zeta_i(u, r_k)))` for
+    unit motions in the unit frame: the smallest grid distance where :math:`\zeta_i \ge 0` when that
+    is the minimum, and a finite ranking value when no grid point is consistent."""
+    out = np.empty(len(U))
+    for a in range(0, len(U), chunk):
+        Z = _zeta_grid(G, U[a:a + chunk], code, mu, ms)
+        out[a:a + chunk] = np.min(G.dist - weight * np.minimum(Z, 0.0), axis=1)
+    return out
+
+
+def _sphere5(n: int) -> np.ndarray:
+    """A deterministic sample of the unit sphere of R^6 (fixed seed), with its antipodes: (2n, 6)."""
+    x = np.random.default_rng(20050404).normal(size=(n, 6))
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    return np.vstack([x, -x])
+
+
+def _pair_seeds(ga: _Grid, gb: _Grid, ca: Chart, cb: Chart, lev_a: np.ndarray, lev_b: np.ndarray):
+    """Rotations about the lines through a point of ``lev_a`` (indices into ga) and one of ``lev_b``,
+    both senses: motions (N, 6) (unit frame) and the pairs of grid indices (N, 2)."""
+    ra = ca.frames(ga.q[lev_a])[0]
+    rb = cb.frames(gb.q[lev_b])[0]
+    A = np.repeat(ra, len(rb), axis=0)
+    B = np.tile(rb, (len(ra), 1))
+    U = np.hstack([np.cross(A, B), B - A])
+    idx = np.column_stack([np.repeat(lev_a, len(lev_b)), np.tile(lev_b, len(lev_a))])
+    nrm = np.linalg.norm(U, axis=1, keepdims=True)
+    keep = nrm[:, 0] > 1e-12
+    U = U[keep] / nrm[keep]
+    idx = idx[keep]
+    return np.vstack([U, -U]), np.vstack([idx, idx])
+
+
+# ----------------------------------------------------------------------------- the local problem
+
+
+class _Local:
+    r"""The non-linear program of one mode (``rest``: the contacts held at rest; ``sign`` the sense of
+    the rotation of a two-contact rest mode), variables ``z = (tau, q_1..q_m, motion variables)``:
+    minimise ``tau`` s.t. ``tau >= ||r_i - r0_i||^2``, the smooth pieces of ``zeta_i >= 0`` for the
+    contacts not at rest, and the normalisation of the motion."""
+
+    def __init__(self, charts, code, mu, ms, rest: tuple, sign: float = 1.0):
+        self.ch, self.code, self.mu, self.ms = charts, code, mu, ms
+        self.m = len(charts)
+        self.rest, self.sign = tuple(rest), float(sign)
+        self.nm = {0: 6, 1: 3, 2: 0}[len(self.rest)]
+        self.nz = 1 + 2 * self.m + self.nm
+        self._key = None
+
+    # motion u(z) and du/dz (6, nz)
+    def _motion(self, z, jets):
+        m = self.m
+        du = np.zeros((6, self.nz))
+        if not self.rest:
+            u = z[1 + 2 * m:]
+            du[:, 1 + 2 * m:] = np.eye(6)
+            return u, du
+        if len(self.rest) == 1:
+            j = self.rest[0]
+            rj, _, drj, _ = jets[j]
+            phi = z[1 + 2 * m:]
+            u = np.concatenate([_cross3(rj, phi), phi])
+            du[:3, 1 + 2 * j:3 + 2 * j] = -_skew(phi) @ drj  # d(r x phi) = dr x phi = -phi x dr
+            du[:3, 1 + 2 * m:] = _skew(rj)
+            du[3:, 1 + 2 * m:] = np.eye(3)
+            return u, du
+        j, k = self.rest
+        rj, _, drj, _ = jets[j]
+        rk, _, drk, _ = jets[k]
+        s = self.sign
+        u = s * np.concatenate([_cross3(rj, rk), rk - rj])
+        du[:3, 1 + 2 * j:3 + 2 * j] = -s * _skew(rk) @ drj
+        du[:3, 1 + 2 * k:3 + 2 * k] = s * _skew(rj) @ drk
+        du[3:, 1 + 2 * j:3 + 2 * j] = -s * drj
+        du[3:, 1 + 2 * k:3 + 2 * k] = s * drk
+        return u, du
+
+    def _eval(self, z):
+        key = z.tobytes()
+        if key == self._key:
+            return self._val
+        m = self.m
+        jets = [self.ch[i].jet(z[1 + 2 * i:3 + 2 * i]) for i in range(m)]
+        u, du = self._motion(z, jets)
+        eps, phi = u[:3], u[3:]
+        cons, grads = [], []
+        for i in range(m):
+            r, n, dr, dn = jets[i]
+            g = np.zeros(self.nz)
+            dv = r - self.ch[i].r0
+            g[0] = 1.0
+            g[1 + 2 * i:3 + 2 * i] = -2.0 * (dv @ dr)
+            cons.append(z[0] - dv @ dv)
+            grads.append(g)
+            if i in self.rest:
+                continue
+            d = eps + _cross3(phi, r)
+            dd_q = _skew(phi) @ dr  # d delta / d q_i (3, 2)
+            pieces = self._zeta_pieces(i, u, d, r, n, dr, dn, dd_q)
+            for val, gu, gq in pieces:
+                g = gu @ du
+                g[1 + 2 * i:3 + 2 * i] += gq
+                cons.append(val)
+                grads.append(g)
+        ineq = (np.array(cons), np.array(grads))
+        if self.nm:
+            v = z[1 + 2 * m:]
+            ge = np.zeros(self.nz)
+            ge[1 + 2 * m:] = 2.0 * v
+            eq = (np.array([v @ v - 1.0]), ge[None])
+        else:
+            eq = None
+        self._key, self._val = key, (ineq, eq)
+        return self._val
+
+    def _zeta_pieces(self, i, u, d, r, n, dr, dn, dd_q):
+        """The smooth pieces (value, d/du (6,), d/dq_i (2,)) of zeta_i >= 0 for a contact not at rest."""
+        code, mu, ms = int(self.code[i]), float(self.mu[i]), float(self.ms[i])
+        phi = u[3:]
+        dn_val = n @ d
+        g_dn_u = np.concatenate([n, _cross3(r, n)])
+        g_dn_q = d @ dn + n @ dd_q
+        if code == 0:
+            return [(dn_val, g_dn_u, g_dn_q)]
+        c = _cross3(n, d)
+        qv = math.sqrt(c @ c)
+        a = c / qv if qv > 0 else np.zeros(3)
+        an = _cross3(a, n)
+        g_q_u = np.concatenate([an, _cross3(r, an)])
+        # d q / d q_i = a . (dn x d + n x dd_q) = (d x a) . dn + (a x n) . dd_q
+        g_q_q = _cross3(d, a) @ dn + an @ dd_q
+        if code == 1:
+            return [(dn_val - mu * qv, g_dn_u - mu * g_q_u, g_dn_q - mu * g_q_q)]
+        s = phi @ n
+        g_s_u = np.concatenate([np.zeros(3), n])
+        g_s_q = phi @ dn
+        if code == 2:
+            F = math.hypot(mu * qv, ms * s)
+            if F > 0:
+                return [(dn_val - F, g_dn_u - (mu * mu * qv * g_q_u + ms * ms * s * g_s_u) / F,
+                         g_dn_q - (mu * mu * qv * g_q_q + ms * ms * s * g_s_q) / F)]
+            return [(dn_val, g_dn_u, g_dn_q)]
+        return [(dn_val - mu * qv, g_dn_u - mu * g_q_u, g_dn_q - mu * g_q_q),
+                (dn_val - ms * s, g_dn_u - ms * g_s_u, g_dn_q - ms * g_s_q),
+                (dn_val + ms * s, g_dn_u + ms * g_s_u, g_dn_q + ms * g_s_q)]
+
+    def solve(self, z0, tau_max: float, maxiter: int = 100, ftol: float = 1e-15):
+        from scipy.optimize import minimize
+
+        m = self.m
+        bounds = [(0.0, tau_max)]
+        for ch in self.ch:
+            s = ch.sheet * (1.0 - 1e-9)
+            bounds += [(-s, s), (None, None)]
+        bounds += [(None, None)] * self.nm
+        cons = [{"type": "ineq", "fun": lambda z: self._eval(z)[0][0], "jac": lambda z: self._eval(z)[0][1]}]
+        if self.nm:
+            cons.append({"type": "eq", "fun": lambda z: self._eval(z)[1][0], "jac": lambda z: self._eval(z)[1][1]})
+        c = np.zeros(self.nz)
+        c[0] = 1.0
+        res = minimize(lambda z: z[0], z0, jac=lambda z: c, bounds=bounds, constraints=cons, method="SLSQP",
+                       options={"maxiter": maxiter, "ftol": ftol})
+        return res.x, res
+
+    def start(self, u, q, tau=None):
+        """Variables z from a motion (unit frame), offsets (m, 2)."""
+        q = np.asarray(q, dtype=float)
+        d2 = [float(np.sum((self.ch[i].frames(q[i])[0] - self.ch[i].r0) ** 2)) for i in range(self.m)]
+        z = [max(d2) if tau is None else tau]
+        z += list(q.ravel())
+        if not self.rest:
+            z += list(u / np.linalg.norm(u))
+        elif len(self.rest) == 1:
+            phi = u[3:]
+            z += list(phi / max(np.linalg.norm(phi), 1e-300))
+        return np.array(z, dtype=float)
+
+    def motion(self, z) -> np.ndarray:
+        jets = [self.ch[i].jet(z[1 + 2 * i:3 + 2 * i]) for i in range(self.m)]
+        return self._motion(z, jets)[0]
+
+
+# ----------------------------------------------------------------------------- the method
+
+
+@dataclass(frozen=True, eq=False)
+class CurvedRhoS:
+    r"""Result of :func:`direct_rho_s`.
+
+    Attributes
+    ----------
+    value : float
+        The smallest attained radius found (original units), ``inf`` when no consistent motion was
+        found below the cap.
+    motion : ndarray (6,) or None
+        Unit motion ``[epsilon; phi]`` in the frame of the grasp.
+    positions, normals : ndarray (m, 3) or None
+        Contact positions (on the surfaces / faces) and inward normals there.
+    params : ndarray (m, 2) or None
+        Their surface parameters (curved) or in-face coordinates along ``(o, t)`` (planar).
+    zeta : ndarray (m,) or None
+        :math:`\zeta_i(u, r_i)` recomputed by :func:`graspkit._curved_margins.zeta_values`.
+    rest : tuple of int
+        Contacts at rest (the mode of the local solve that gave the value).
+    candidates : tuple of dict
+        The local solves: ``mode``, ``rest``, ``start`` (screened value) and ``rho`` (attained).
+    screened : int
+        Motions screened.
+    released : bool
+        The final polish with the rest contacts released found no smaller value (a local check).
+    """
+
+    value: float
+    motion: np.ndarray | None
+    positions: np.ndarray | None
+    normals: np.ndarray | None
+    params: np.ndarray | None
+    zeta: np.ndarray | None
+    rest: tuple
+    candidates: tuple
+    screened: int
+    released: bool
+
+
+def _to_original(u: np.ndarray, c: np.ndarray, L: float) -> np.ndarray:
+    """Unit-frame motion -> the grasp frame (delta scaled by L, the same cone conditions), unit norm."""
+    uo = np.concatenate([L * u[:3] - np.cross(u[3:], c), u[3:]])
+    return uo / np.linalg.norm(uo)
+
+
+def _exact(regions, charts, code, mu, ms, u_orig, q):
+    """Positions, normals, parameters, zeta (exact, grasp frame) and distances at offsets q (m, 2)."""
+    from ._curved_margins import zeta_values
+
+    m = len(charts)
+    pos, nrm, par = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 2))
+    for i, (reg, ch) in enumerate(zip(regions, charts)):
+        p = ch.params(q[i])
+        par[i] = p
+        if ch.kind == "plane":
+            pos[i] = reg.point(p)
+            nrm[i] = np.asarray(reg.frame, float)[:, 0]
+        else:
+            pos[i] = reg.surface.point(p)
+            nrm[i] = reg.surface.normal(p)
+    z = np.array([zeta_values(u_orig[None, :3], u_orig[None, 3:], pos[i:i + 1], nrm[i:i + 1], int(code[i]),
+                              float(mu[i]), float(ms[i]))[0, 0] for i in range(m)])
+    dist = np.linalg.norm(pos - np.array([reg.center for reg in regions]), axis=1)
+    return pos, nrm, par, z, dist
+
+
+def _restore(loc: _Local, u: np.ndarray, q: np.ndarray, steps: int = 3) -> np.ndarray:
+    """Feasibility restoration of the slipping contacts at a fixed motion (unit frame): Newton steps
+    along the q-gradient of their most violated piece until every piece is >= 0 (SLSQP stops with
+    violations at rounding level)."""
+    q = q.copy()
+    for i in range(loc.m):
+        if i in loc.rest:
+            continue
+        for _ in range(steps):
+            r, n, dr, dn = loc.ch[i].jet(q[i])
+            d = u[:3] + _cross3(u[3:], r)
+            pieces = loc._zeta_pieces(i, u, d, r, n, dr, dn, _skew(u[3:]) @ dr)
+            val, _, gq = min(pieces, key=lambda p: p[0])
+            if val >= 0.0:
+                break
+            gg = float(gq @ gq)
+            if gg <= 0.0:
+                break
+            q[i] = q[i] + (-val * (1.0 + 1e-6) + 1e-15) / gg * gq
+    return q
+
+
+def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, levels: int = 12,
+                 level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 500,
+                 n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
+                 zeta_rtol: float = 1e-12) -> CurvedRhoS:
+    r""":math:`\rho^s` by the screening and the local solves of the module docstring.
+
+    Parameters
+    ----------
+    regions : sequence of PlanarRegion or SurfaceRegion
+    code, mu, ms : arrays (m,)
+        Contact models (0 frictionless, 1 hard, 2 soft elliptic, 3 soft linear) and the (reduced)
+        friction coefficients.
+    upper : float
+        Upper end of the search (original units): values above it are reported as ``inf``.
+    scale : float
+        Wrench scale of the zero test: a contact counts as consistent when
+        :math:`\zeta_i \ge -\text{zeta\_rtol}\cdot\text{scale}`.
+    levels, level_points : int
+        Screening grid of each contact: ``levels`` distance levels equally spaced in ``(0, upper]``
+        (below the validity radius of the tube), ``level_points`` points on each.
+    pair_points, pair_level_step : int
+        Points per level of each contact for the rotations about lines through two of them, on
+        every ``pair_level_step``-th level.
+    sphere : int
+        Size of the deterministic sample of the unit sphere of motions (with antipodes: ``2 sphere``).
+    n_local : int
+        Best distinct screened candidates solved locally; the best of each family (sphere sample,
+        each pair of contacts) is solved too when its screened value is within ``family_ratio``
+        times the best.
+    rest_rtol : float
+        A contact counts as near rest when :math:`\|\delta_i\| \le` ``rest_rtol`` :math:`\|u\|` (unit frame).
+    """
+    m = len(regions)
+    code = np.asarray(code)
+    mu = np.asarray(mu, float)
+    ms = np.asarray(ms, float)
+    r0 = np.array([np.asarray(reg.center, float) for reg in regions])
+    c = r0.mean(axis=0)
+    L = float(max(np.max(np.linalg.norm(r0 - c, axis=1)), 1e-300))
+    charts = make_charts(regions, c, L)
+    ms_u = ms / L
+    cap = upper / L
+    top = min(cap, 0.999 * min(ch.valid for ch in charts))
+    lev = top * np.arange(1, levels + 1) / levels
+    grids = [_grid(ch, lev, level_points) for ch in charts]
+    ztol = zeta_rtol * scale
+
+    def screened(U, skip=()):
+        D = np.zeros(len(U))
+        J = []
+        for i in range(m):
+            if i in skip:
+                J.append(None)
+                continue
+            di = _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i]))
+            D = np.maximum(D, di)
+        return D
+
+    # family 1: the sphere sample (mode: no contact at rest)
+    U1 = _sphere5(sphere)
+    D1 = screened(U1)
+    cands = [(float(D1[k]), U1[k], (), 1.0) for k in np.argsort(D1)[: 4 * n_local] if np.isfinite(D1[k])]
+    nscreen = len(U1)
+    best_D = float(np.min(D1)) if len(D1) else math.inf
+    # family 2: rotations about lines through two grid points of one level (mode: both at rest)
+    sub = np.arange(0, level_points, max(1, level_points // pair_points))
+    for lv in range(pair_level_step - 1, levels, pair_level_step):
+        if lev[lv] > best_D:
+            break
+        ids = 1 + lv * level_points + sub
+        for j in range(m):
+            for k in range(j + 1, m):
+                U2, idx = _pair_seeds(grids[j], grids[k], charts[j], charts[k], ids, ids)
+                D2 = np.maximum(screened(U2, skip=(j, k)), lev[lv])
+                nscreen += len(U2)
+                order = np.argsort(D2)[:n_local]
+                half = len(U2) // 2
+                for kk in order:
+                    if np.isfinite(D2[kk]):
+                        cands.append((float(D2[kk]), U2[kk], (j, k), 1.0 if kk < half else -1.0, idx[kk]))
+                if len(D2):
+                    best_D = min(best_D, float(D2.min()))
+    cands.sort(key=lambda t: t[0])
+    chosen = []
+    for cd in cands:
+        if all(abs(float(cd[1] @ o[1])) < math.cos(0.05) or cd[2] != o[2] for o in chosen):
+            chosen.append(cd)
+        if len(chosen) >= n_local:
+            break
+    for fam in sorted({cd[2] for cd in cands}):  # the best of every family too, unless far behind
+        first = next(cd for cd in cands if cd[2] == fam)
+        if all(first is not o for o in chosen) and first[0] <= family_ratio * cands[0][0]:
+            chosen.append(first)
+
+    tau_max = (1.05 * cap) ** 2
+    best = None
+    log = []
+
+    def start_offsets(u, rest, idx=None):
+        q = np.zeros((m, 2))
+        for i in range(m):
+            Z = _zeta_grid(grids[i], u[None], int(code[i]), float(mu[i]), float(ms_u[i]))[0]
+            q[i] = grids[i].q[int(np.argmin(grids[i].dist - np.minimum(Z, 0.0)))]
+        if idx is not None:
+            q[rest[0]] = grids[rest[0]].q[idx[0]]
+            q[rest[1]] = grids[rest[1]].q[idx[1]]
+        return q
+
+    def run(rest, sign, z0_u, q0, tag, screened_value, maxiter=100):
+        nonlocal best
+        loc = _Local(charts, code, mu, ms_u, rest, sign)
+        z, res = loc.solve(loc.start(z0_u, q0), tau_max, maxiter=maxiter)
+        q = z[1:1 + 2 * m].reshape(m, 2)
+        u = loc.motion(z)
+        if not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0.0:
+            return None
+        q = _restore(loc, u, q)
+        uo = _to_original(u, c, L)
+        pos, nrm, par, zt, dist = _exact(regions, charts, code, mu, ms, uo, q)
+        ok = bool(np.all(zt >= -ztol) and np.all(np.abs(q[:, 0]) <= np.array([ch.sheet for ch in charts])))
+        val = float(dist.max())
+        log.append({"mode": tag, "rest": tuple(int(i) for i in rest), "start": float(screened_value * L),
+                    "rho": val if ok else math.inf})
+        if ok and (best is None or val < best[0]):
+            best = (val, uo, pos, nrm, par, zt, tuple(rest), u, q)
+        return (val, u, q, ok)
+
+    def follow(out, rest):
+        """Put the contacts found near rest at rest, and re-solve."""
+        if out is None or not out[3]:
+            return
+        val, u, q, _ = out
+        near = []
+        for i in range(m):
+            r = charts[i].frames(q[i])[0]
+            d = u[:3] + np.cross(u[3:], r)
+            if i not in rest and np.linalg.norm(d) <= rest_rtol * np.linalg.norm(u):
+                near.append(i)
+        new = tuple(sorted(set(rest) | set(near)))
+        if near and len(new) <= 2:
+            sign = 1.0
+            if len(new) == 2:
+                rj = charts[new[0]].frames(q[new[0]])[0]
+                rk = charts[new[1]].frames(q[new[1]])[0]
+                sign = 1.0 if float(u[3:] @ (rk - rj)) >= 0 else -1.0
+            run(new, sign, u, q, "rest", val / L)
+
+    for cd in chosen:
+        D, u0, rest, sign = cd[:4]
+        q0 = start_offsets(u0, rest, cd[4] if len(cd) > 4 else None)
+        out = run(rest, sign, u0, q0, "screen", D)
+        follow(out, rest)
+    released = True
+    if best is not None and best[6]:
+        # release the rest contacts: a local check across the kink of zeta at the apex
+        val0, u, q, rest = best[0], best[7], best[8], best[6]
+        for sub_rest in [()] + ([(i,) for i in rest] if len(rest) == 2 else []):
+            out = run(sub_rest, 1.0, u, q, "release", val0 / L, maxiter=release_iters)
+            if out is not None and out[3] and out[0] < val0 * (1 - 1e-9):
+                released = False
+    if best is None or best[0] > upper:
+        return CurvedRhoS(math.inf, None, None, None, None, None, (), tuple(log), nscreen, released)
+    val, uo, pos, nrm, par, zt, rest = best[:7]
+    return CurvedRhoS(val, uo, pos, nrm, par, zt, rest, tuple(log), nscreen, released)
