@@ -156,25 +156,28 @@ class Chart:
 
     def jet(self, q: np.ndarray):
         """Point, normal and their derivatives in ``q`` at one offset: r, n (3,), dr, dn (3, 2)."""
+        dr = np.empty((3, 2))
+        dn = np.zeros((3, 2))
         if self.kind == "plane":
-            return (self.center + q[0] * self.x_axis + q[1] * self.y_axis, self.axis,
-                    np.column_stack([self.x_axis, self.y_axis]), np.zeros((3, 2)))
-        a, b = self._angles(q)
+            dr[:, 0], dr[:, 1] = self.x_axis, self.y_axis
+            return self.center + q[0] * self.x_axis + q[1] * self.y_axis, self.axis, dr, dn
+        a, b = self.p0[0] + q[0] * self.pscale[0], self.p0[1] + q[1] * self.pscale[1]
         ca, sa = math.cos(a), math.sin(a)
         if self.kind == "cylinder":
             e = ca * self.x_axis + sa * self.y_axis
-            o = -sa * self.x_axis + ca * self.y_axis
-            r = self.center + (b / self.pscale[1]) * self.axis + self.big * e
-            return r, -e, np.column_stack([o, self.axis]), np.column_stack([-o / self.big, np.zeros(3)])
+            o = ca * self.y_axis - sa * self.x_axis
+            dr[:, 0], dr[:, 1] = o, self.axis
+            dn[:, 0] = o * (-1.0 / self.big)
+            return self.center + (b / self.pscale[1]) * self.axis + self.big * e, -e, dr, dn
         cb, sb = math.cos(b), math.sin(b)
         w = cb * self.x_axis + sb * self.y_axis
-        wp = -sb * self.x_axis + cb * self.y_axis
-        o = -sa * w + ca * self.axis
+        wp = cb * self.y_axis - sb * self.x_axis
+        o = ca * self.axis - sa * w
         ring = self.big + self.small * ca
         k2 = self.pscale[1]  # d psi / d q2 = 1 / (R + r cos phi0)
-        r = self.center + ring * w + (self.small * sa) * self.axis
-        n = -(ca * w + sa * self.axis)
-        return r, n, np.column_stack([o, ring * k2 * wp]), np.column_stack([-o / self.small, -ca * k2 * wp])
+        dr[:, 0], dr[:, 1] = o, (ring * k2) * wp
+        dn[:, 0], dn[:, 1] = o * (-1.0 / self.small), (-ca * k2) * wp
+        return self.center + ring * w + (self.small * sa) * self.axis, -(ca * w + sa * self.axis), dr, dn
 
     def params(self, q: np.ndarray) -> np.ndarray:
         """Original parameters (surface parameters, or in-face coordinates) at offsets ``q`` (..., 2)."""
@@ -253,8 +256,9 @@ def _grid(ch: Chart, levels: np.ndarray, k: int) -> _Grid:
     dist = np.concatenate([[0.0], np.repeat(levels, k)])
     r, n, o = ch.frames(q)
     t = np.cross(n, o)
-    row = lambda v: np.hstack([v, np.cross(r, v)])  # noqa: E731  (v . delta = [v; r x v] . u)
-    return _Grid(q, dist, row(n), row(o), row(t), np.hstack([np.zeros_like(n), n]))
+    # v . delta = [v; r x v] . u; single precision: the screen only ranks the motions
+    row = lambda v: np.hstack([v, np.cross(r, v)]).astype(np.float32)  # noqa: E731
+    return _Grid(q, dist.astype(np.float32), row(n), row(o), row(t), np.hstack([np.zeros_like(n), n]).astype(np.float32))
 
 
 def _zeta_grid(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
@@ -277,8 +281,9 @@ def _screen_dist(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float, chunk
     unit motions in the unit frame: the smallest grid distance where :math:`\zeta_i \ge 0` when that
     is the minimum, and a finite ranking value when no grid point is consistent."""
     out = np.empty(len(U))
+    U = U.astype(np.float32)
     for a in range(0, len(U), chunk):
-        Z = _zeta_grid(G, U[a:a + chunk], code, mu, ms)
+        Z = _zeta_grid(G, U[a:a + chunk], code, np.float32(mu), np.float32(ms))
         out[a:a + chunk] = np.min(G.dist - weight * np.minimum(Z, 0.0), axis=1)
     return out
 
@@ -315,8 +320,9 @@ class _Local:
     minimise ``tau`` s.t. ``tau >= ||r_i - r0_i||^2``, the smooth pieces of ``zeta_i >= 0`` for the
     contacts not at rest, and the normalisation of the motion."""
 
-    def __init__(self, charts, code, mu, ms, rest: tuple, sign: float = 1.0):
+    def __init__(self, charts, code, mu, ms, rest: tuple, sign: float = 1.0, smooth: float = 0.0):
         self.ch, self.code, self.mu, self.ms = charts, code, mu, ms
+        self.smooth = float(smooth)
         self.m = len(charts)
         self.rest, self.sign = tuple(rest), float(sign)
         self.nm = {0: 6, 1: 3, 2: 0}[len(self.rest)]
@@ -399,7 +405,7 @@ class _Local:
         if code == 0:
             return [(dn_val, g_dn_u, g_dn_q)]
         c = _cross3(n, d)
-        qv = math.sqrt(c @ c)
+        qv = math.sqrt(c @ c + self.smooth * self.smooth)  # the slip, smoothed (conservatively) at the apex
         a = c / qv if qv > 0 else np.zeros(3)
         an = _cross3(a, n)
         g_q_u = np.concatenate([an, _cross3(r, an)])
@@ -550,7 +556,9 @@ def _restore(loc: _Local, u: np.ndarray, q: np.ndarray, steps: int = 3) -> np.nd
 def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, levels: int = 12,
                  level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 500,
                  n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
-                 zeta_rtol: float = 1e-12) -> CurvedRhoS:
+                 polish_iters: int = 200,
+                 release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
+                 smooth: tuple = (1e-4, 1e-6, 1e-8, 0.0), distinct: float = 0.05) -> CurvedRhoS:
     r""":math:`\rho^s` by the screening and the local solves of the module docstring.
 
     Parameters
@@ -578,6 +586,14 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         times the best.
     rest_rtol : float
         A contact counts as near rest when :math:`\|\delta_i\| \le` ``rest_rtol`` :math:`\|u\|` (unit frame).
+    release_iters, release_rounds, polish_iters : int
+        SLSQP iterations of a release solve, rounds of release polishing of the best, and SLSQP
+        iterations of the final polish of a best with no contact at rest.
+    improve_rtol : float
+        A local solve replaces the best only when it is smaller by this relative amount (so that
+        equal values from other modes do not change the reported mode).
+    zeta_rtol : float
+        The attained check: every :math:`\zeta_i \ge -` ``zeta_rtol * scale``.
     """
     m = len(regions)
     code = np.asarray(code)
@@ -632,7 +648,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     cands.sort(key=lambda t: t[0])
     chosen = []
     for cd in cands:
-        if all(abs(float(cd[1] @ o[1])) < math.cos(0.05) or cd[2] != o[2] for o in chosen):
+        if all(abs(float(cd[1] @ o[1])) < math.cos(distinct) or cd[2] != o[2] for o in chosen):
             chosen.append(cd)
         if len(chosen) >= n_local:
             break
@@ -648,7 +664,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     def start_offsets(u, rest, idx=None):
         q = np.zeros((m, 2))
         for i in range(m):
-            Z = _zeta_grid(grids[i], u[None], int(code[i]), float(mu[i]), float(ms_u[i]))[0]
+            Z = _zeta_grid(grids[i], u[None].astype(np.float32), int(code[i]), np.float32(mu[i]), np.float32(ms_u[i]))[0]
             q[i] = grids[i].q[int(np.argmin(grids[i].dist - np.minimum(Z, 0.0)))]
         if idx is not None:
             q[rest[0]] = grids[rest[0]].q[idx[0]]
@@ -657,8 +673,10 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
 
     def run(rest, sign, z0_u, q0, tag, screened_value, maxiter=100):
         nonlocal best
-        loc = _Local(charts, code, mu, ms_u, rest, sign)
-        z, res = loc.solve(loc.start(z0_u, q0), tau_max, maxiter=maxiter)
+        z = None
+        for sm in smooth if len(rest) < 2 else (0.0,):  # the smoothed slip, from coarse to fine (see _Local)
+            loc = _Local(charts, code, mu, ms_u, rest, sign, smooth=sm)
+            z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=maxiter)
         q = z[1:1 + 2 * m].reshape(m, 2)
         u = loc.motion(z)
         if not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0.0:
@@ -670,7 +688,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         val = float(dist.max())
         log.append({"mode": tag, "rest": tuple(int(i) for i in rest), "start": float(screened_value * L),
                     "rho": val if ok else math.inf})
-        if ok and (best is None or val < best[0]):
+        if ok and (best is None or val < best[0] * (1 - improve_rtol)):
             best = (val, uo, pos, nrm, par, zt, tuple(rest), u, q)
         return (val, u, q, ok)
 
@@ -699,14 +717,23 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         q0 = start_offsets(u0, rest, cd[4] if len(cd) > 4 else None)
         out = run(rest, sign, u0, q0, "screen", D)
         follow(out, rest)
+    # polish the best: release its rest contacts (a local check across the kink of zeta at the apex),
+    # put the contacts that come to rest at rest; repeat while that lowers the value
     released = True
-    if best is not None and best[6]:
-        # release the rest contacts: a local check across the kink of zeta at the apex
+    for _ in range(release_rounds):
+        if best is None:
+            break
         val0, u, q, rest = best[0], best[7], best[8], best[6]
+        if not rest:  # a solution with every contact slipping: one full polish in its own mode
+            run((), 1.0, u, q, "polish", val0 / L, maxiter=polish_iters)
+            released = best[0] >= val0 * (1 - improve_rtol)
+            break
         for sub_rest in [()] + ([(i,) for i in rest] if len(rest) == 2 else []):
             out = run(sub_rest, 1.0, u, q, "release", val0 / L, maxiter=release_iters)
-            if out is not None and out[3] and out[0] < val0 * (1 - 1e-9):
-                released = False
+            follow(out, sub_rest)
+        released = best[0] >= val0 * (1 - improve_rtol)
+        if released:
+            break
     if best is None or best[0] > upper:
         return CurvedRhoS(math.inf, None, None, None, None, None, (), tuple(log), nscreen, released)
     val, uo, pos, nrm, par, zt, rest = best[:7]

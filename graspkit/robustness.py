@@ -917,7 +917,8 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
     offsets = res.params.copy()
     for i in P.curved:
         offsets[i] = res.params[i] - P.surface_regions[i].params0
-    note = "" if res.released else "direct: releasing the contacts at rest lowered the value (not a local minimum)"
+    note = "" if res.released else ("direct: the polish of the best still lowered the value in its last round "
+                                    "(attained, possibly not a local minimum)")
     return RhoSResult(res.value, 1.0, "direct", upper, False, (), 1, (res.value, res.value), rho_U, motion=res.motion,
                       worst_contacts=res.positions, offsets=offsets, certificate=float(res.zeta.min() / P.scale),
                       candidates=cands, solves=len(cands), note=note, rest=res.rest)
@@ -940,12 +941,9 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
             return dataclasses.replace(b, note=res.note + "; Brent's method used")
         else:
             res = _rho_s_curved_direct(P, upper, zkw, zero_rtol, curved_kw or {})
-            if not res.note:
+            if not res.note or res.motion is not None:  # attained: an upper bound of rho^s, the best found
                 return res
             b = _rho_s(P, "brent", upper, tol_rho, zkw, zero_rtol)
-            if res.motion is not None and res.rho_s < b.rho_s:
-                # the direct value is attained (an upper bound of rho^s) and smaller: Algorithm 1 missed
-                return dataclasses.replace(res, note=res.note + f"; Brent's method gave the larger {b.rho_s:.10g}")
             return dataclasses.replace(b, note=res.note + "; Brent's method used")
         method = "brent"
     evals = 0
