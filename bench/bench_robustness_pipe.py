@@ -8,10 +8,12 @@ Everything is measured in this one process; ratios are against baselines run her
 
 Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
 60 ms target (the paper took 1.52 s); the spread of zeta*(3) over 20 seeds; with --bisection, the
-paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2) and the Brent root (method="direct"), their
-numbers of Algorithm-1 runs and times (the paper took 24.81 s).
+paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2; the paper took 24.81 s) and the direct method
+(graspkit._rho_s_curved: no bisection, no run of Algorithm 1; best of --repeat), their times, the
+ratio bisection/direct (the issue's target: >= 10, and direct <= 300 ms) and the values; with --brent
+also Brent's method on zeta*(rho) (method="brent").
 
-Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection]
+Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection] [--brent]
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--bisection", action="store_true")
+    ap.add_argument("--brent", action="store_true")
     args = ap.parse_args()
     pipe = load_grasp_file(EX / "pipe.yaml")
     wedge = load_grasp_file(EX / "wedge.yaml")
@@ -59,10 +62,17 @@ def main() -> None:
         b, tb = timed(lambda: rho_s(pipe, method="bisection", upper=3.0))
         print(f"bisection   rho^s = {b.rho_s:.6f}  bracket ({b.bracket[0]:.6f}, {b.bracket[1]:.6f})  "
               f"{b.evaluations} runs of Alg. 1  {tb:.2f} s   ratio to A {tb / tA:.0f}   (paper 24.81 s)")
-        d, td = timed(lambda: rho_s(pipe, method="direct", upper=3.0))
-        print(f"direct      rho^s = {d.rho_s:.10f}  ({d.method})  {d.evaluations} runs  {td:.2f} s   "
-              f"bisection/direct {tb / td:.2f}")
-
+        d, td = timed(lambda: rho_s(pipe, method="direct", upper=3.0), args.repeat)
+        print(f"direct      rho^s = {d.rho_s:.10f}  ({d.method}; contacts at rest {list(d.rest)}; "
+              f"{d.solves} local solves)  {td * 1e3:.0f} ms (best of {args.repeat})   "
+              f"bisection/direct {tb / td:.0f}   to the 300 ms target {td / 0.300:.2f}")
+        print(f"            direct - bisection midpoint = {d.rho_s - b.rho_s:+.2e} (bisection tolerance 1e-4); "
+              f"attained: min zeta_i / scale = {d.certificate:.1e}")
+    if args.brent:
+        r, tr = timed(lambda: rho_s(pipe, method="brent", upper=3.0))
+        print(f"brent       rho^s = {r.rho_s:.10f}  {r.evaluations} runs of Alg. 1  {tr:.2f} s   "
+              f"(Alg. 1 falls short near rho^s, so its root is high by {r.rho_s - d.rho_s:.1e})"
+              if args.bisection else f"brent       rho^s = {r.rho_s:.10f}  {tr:.2f} s")
 
 if __name__ == "__main__":
     main()

@@ -558,7 +558,8 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                  n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
                  polish_iters: int = 200,
                  release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
-                 smooth: tuple = (1e-4, 1e-6, 1e-8, 0.0), distinct: float = 0.05) -> CurvedRhoS:
+                 smooth: tuple = (1e-4, 1e-6, 1e-8, 0.0), distinct: float = 0.05,
+                 release_single: bool = False) -> CurvedRhoS:
     r""":math:`\rho^s` by the screening and the local solves of the module docstring.
 
     Parameters
@@ -728,7 +729,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
             run((), 1.0, u, q, "polish", val0 / L, maxiter=polish_iters)
             released = best[0] >= val0 * (1 - improve_rtol)
             break
-        for sub_rest in [()] + ([(i,) for i in rest] if len(rest) == 2 else []):
+        for sub_rest in [()] + ([(i,) for i in rest] if len(rest) == 2 and release_single else []):
             out = run(sub_rest, 1.0, u, q, "release", val0 / L, maxiter=release_iters)
             follow(out, sub_rest)
         released = best[0] >= val0 * (1 - improve_rtol)

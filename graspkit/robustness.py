@@ -8,11 +8,13 @@ region :math:`R_i = S\cap \bar B(r_{0i}, \rho)` (eq. 11, :mod:`graspkit.contact_
   force-closure for every placement of the contacts in their regions iff :math:`\zeta^* < 0`.
 * :func:`rho_s` -- Algorithm 2: the supremum :math:`\rho^s` of the radii that keep force closure, by the
   paper's bisection (``method="bisection"``, with its table of iterations, Tables 1-2), by a
-  structural direct method without bisection (``method="direct"``, planar faces:
+  direct method without bisection (``method="direct"``; planar faces: the structural method,
   :math:`\rho^s = \min_{\hat\varphi\in S^2} v(\hat\varphi)`, :math:`v` a second-order-cone program per
-  rotation direction, :mod:`graspkit._rho_s_structural`), or by a root finder (``method="brent"``,
-  Brent's method on the continuous non-decreasing :math:`\zeta^*(\rho)`, Remark 3; also what
-  ``"direct"`` falls back to when a region is curved).
+  rotation direction, :mod:`graspkit._rho_s_structural`; with a
+  curved region: :math:`\rho^s = \min_u \max_i d_i(u)` by screening and local solves,
+  :mod:`graspkit._rho_s_curved`), or by a root finder (``method="brent"``, Brent's method on the
+  continuous non-decreasing :math:`\zeta^*(\rho)`, Remark 3; also what ``"direct"`` falls back to
+  when its own checks fail).
 * :func:`rho_s_curve` -- Algorithm 3: :math:`\rho^s` over a grid of :math:`\kappa`, and the limit
   :math:`\kappa\to\infty` computed directly on the frictionless grasp (form closure, Remark 4).
 
@@ -756,8 +758,9 @@ class RhoSResult:
         not force-closure).
     kappa : float
     method : str
-        ``"bisection"``, ``"direct"`` (the structural method) or ``"brent"`` (also when ``"direct"``
-        was asked for a grasp with curved regions).
+        ``"bisection"``, ``"direct"`` (the structural method on planar faces, the method of
+        :mod:`graspkit._rho_s_curved` with curved regions) or ``"brent"`` (also when ``"direct"``
+        failed its own checks; ``note`` says why).
     upper : float
         Upper end of the search (``rho_U`` unless given).
     limited_by_rho_U : bool
@@ -774,28 +777,39 @@ class RhoSResult:
         Bisection: the final ``(rho1, rho2)`` with :math:`\zeta^*(\rho_1) < 0 \le \zeta^*(\rho_2)`;
         Brent: ``rho_s -+ tol_rho``; structural: ``(rho_s - gap, rho_s)``, the interval holding
         :math:`v(\hat\varphi)` at the returned direction (the upper end is attained by ``motion``
-        and ``worst_contacts``).
+        and ``worst_contacts``); direct with curved regions: ``(rho_s, rho_s)``, attained (no lower
+        bound is certified).
     motion : ndarray (6,) or None
-        Structural method: a unit consistent motion ``[epsilon; phi]`` (frame of the grasp) at
+        Direct methods: a unit consistent motion ``[epsilon; phi]`` (frame of the grasp) at
         :math:`\rho^s`: :math:`\zeta_i(u, r_i^*) \ge 0` for every contact.
     worst_contacts : ndarray (m, 3) or None
-        Structural method: the contact positions :math:`r_i^*`, each within ``rho_s`` of its nominal
-        point on its face, at which ``motion`` is consistent (the grasp there is not force-closure).
+        Direct methods: the contact positions :math:`r_i^*`, each within ``rho_s`` of its nominal
+        point on its face or surface, at which ``motion`` is consistent (the grasp there is not
+        force-closure).
     offsets : ndarray (m, 2) or None
-        Their in-face coordinates along ``(o_i, t_i)``.
+        Their in-face coordinates along ``(o_i, t_i)``; on a curved surface the offset of the
+        surface parameters from the nominal ones (as in :class:`RobustnessResult`).
     certificate : float
-        Structural method: :math:`\min_i \zeta_i(u, r_i^*) / \mathrm{scale}`, evaluated by
-        :func:`_values` independently of the solver (``>= -1e-9`` expected: the motion is consistent
-        up to rounding); ``nan`` otherwise.
+        Direct methods: :math:`\min_i \zeta_i(u, r_i^*) / \mathrm{scale}`, evaluated by
+        :func:`_values` (curved: :func:`graspkit._curved_margins.zeta_values` at the points and
+        normals of the surfaces) independently of the solver (``>= -1e-9`` expected: the motion is
+        consistent up to rounding; the curved method requires ``>= -zero_rtol``); ``nan`` otherwise.
     gap : float
         Structural method: bound on ``rho_s - v(phi)`` at the returned direction (barrier gap).
     candidates : tuple of dict
         Structural method: ``phi`` and ``rho`` (= v) of the refined local minima, best first.
+        Curved method: every local solve, ``mode`` (``screen``, ``rest``, ``release``, ``polish``),
+        ``rest``, ``start`` (the screened value) and ``rho`` (attained, ``inf`` if it failed the
+        check).
     solves : int
-        Structural method: directions for which the convex problem was solved.
+        Structural method: directions for which the convex problem was solved; curved method:
+        local solves.
     note : str
-        Why ``"direct"`` was answered by Brent's method (curved regions, or the structural local
-        refinement did not converge), else empty.
+        Why ``"direct"`` was answered by Brent's method (the structural local refinement did not
+        converge, or no local solve of the curved method passed its checks), else empty.
+    rest : tuple of int
+        Curved method: the contacts at rest (:math:`\delta_i = 0`, on the rotation axis) in the
+        mode that gave ``rho_s``.
     """
 
     rho_s: float
@@ -1028,10 +1042,25 @@ def rho_s(
         solve over the rotation too, and :math:`v` is re-solved at the result to ``tol_rho``.  The
         answer is attained (``motion``, ``worst_contacts``, checked in ``certificate``), so it is
         never above the true :math:`\rho^s` by more than rounding; that it is the global minimum
-        rests on the sample (not certified).  With a curved region it falls back to ``"brent"``;
-        when the local refinement of its best direction does not converge (degenerate directions,
-        where a contact must sit on the rotation axis) it also runs ``"brent"`` and returns the
-        smaller of the two values (both are then only upper bounds), saying so in ``note``.
+        rests on the sample (not certified).  When the local refinement of its best direction does
+        not converge (degenerate directions, where a contact must sit on the rotation axis) it also
+        runs ``"brent"`` and returns the smaller of the two values (both are then only upper
+        bounds), saying so in ``note``.
+        ``"direct"`` with a curved region (cylinder, torus section; planar faces may be mixed in):
+        :math:`\rho^s = \min_{u\ne0}\max_i d_i(u)`, :math:`d_i(u)` the distance from
+        :math:`r_{0i}` to the points of :math:`S_i` where :math:`\zeta_i(u, \cdot) \ge 0`, without
+        bisection and without running Algorithm 1 (:mod:`graspkit._rho_s_curved`): a
+        deterministic screening of motions (a sample of the unit sphere and the rotations about
+        the lines through two region points) on grids of the regions, then SLSQP solves of the
+        non-linear program by mode (the contacts held at rest, the apex of their cones, on the
+        rotation axis), a polish with the rest contacts released.  The answer is attained
+        (``motion``, ``worst_contacts``, ``rest``; ``certificate`` the recomputed
+        :math:`\min_i\zeta_i/\mathrm{scale}`), an upper bound of :math:`\rho^s` to rounding; it is
+        a local minimum of the best basin screened (global optimality not certified).  On the pipe
+        of Example 2 it returns 1.8879486 (C1 and C3 at rest), 2.4e-6 below the root of Algorithm
+        1's :math:`\zeta^*` (which falls short of the maximum there).  When no local solve passes
+        its checks it falls back to ``"brent"`` (``note`` says so); when nothing consistent is
+        found below ``upper`` one run of Algorithm 1 at ``upper`` confirms ``limited_by_rho_U``.
         ``"brent"``: Brent's method on :math:`\zeta^*(\rho)` (continuous and non-decreasing,
         Remark 2, so the sign change in ``[0, upper]`` is unique unless :math:`\zeta^*` has a zero
         plateau), to ``tol_rho``; the table lists every evaluation.

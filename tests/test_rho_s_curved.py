@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from graspkit.closure import force_closure
-from graspkit.contact_regions import SurfaceRegion, _surface_rho_U, contact_regions
+from graspkit.contact_regions import PlanarRegion, SurfaceRegion, _surface_rho_U, contact_regions
 from graspkit.contacts import zeta as contact_zeta
 from graspkit.geometry.surfaces import Cylinder, TorusSection
 from graspkit.grasp import Grasp
@@ -48,9 +48,13 @@ def attained(grasp, regions, u, positions, kappa=1.0, tol=1e-9):
     of the moved contact; returns (zeta (m,), distances ||r_i - r0_i|| (m,))."""
     out, dist = [], []
     for c, reg, r in zip(grasp.reduced(kappa).contacts, regions, positions):
-        p = reg.surface.locate(r, tol=tol)
-        n = reg.surface.normal(p)
-        r = reg.surface.point(p)
+        if isinstance(reg, PlanarRegion):  # on the plane through the nominal point
+            n = reg.frame[:, 0]
+            assert abs(float(n @ (r - reg.center))) <= tol * max(1.0, float(np.linalg.norm(reg.center)))
+        else:
+            p = reg.surface.locate(r, tol=tol)
+            n = reg.surface.normal(p)
+            r = reg.surface.point(p)
         moved = Grasp.from_arrays([r], [n], [c.model.value], mu=c.mu or None, mu_spin=c.mu_spin or None)
         d = moved.contacts[0].wrench_basis().T @ np.asarray(u)
         out.append(float(contact_zeta(c.model, d, c.mu, c.mu_spin)))
@@ -199,11 +203,34 @@ def test_rigid_motion_and_scaling(pipe, pipe_direct):
 def test_kappa_monotone(pipe, pipe_direct):
     # friction divided by kappa: fewer consistent motions are excluded, rho^s cannot grow
     grasp, regs = pipe
-    vals = [pipe_direct.rho_s]
+    vals, modes = [pipe_direct.rho_s], [pipe_direct.rest]
     for kappa in (1.25, 1.6, 2.5, 4.0):
         res = rho_s(grasp, kappa, regions=regs, upper=3.0)
         assert res.method == "direct" and not res.note
         assert_consistent(grasp, regs, res, kappa)
         vals.append(res.rho_s)
+        modes.append(res.rest)
     assert all(b <= a * (1 + 1e-9) for a, b in zip(vals, vals[1:])), vals
     assert vals[-1] < vals[0]
+    # Brent's method on zeta* (default settings, tol_rho = 1e-8, run once): kappa = 2.5 -> 0.7785990572
+    # (the direct value 0.7785986 is attained, 4.5e-7 lower: Algorithm 1 falls short again);
+    # kappa = 4 -> 0.4865356027, where the optimum has no contact at rest: the rotation about the line
+    # through C1 and C3 only reaches 0.4884333, the release polish finds the lower optimum.
+    assert vals[3] <= 0.7785990572 and vals[3] == pytest.approx(0.7785990572, abs=1e-6)
+    assert vals[4] == pytest.approx(0.4865356027, abs=1e-8)
+    assert modes[4] == () and modes[0] == (0, 2)
+
+
+def test_mixed_planar_and_curved(pipe):
+    # C2 on the (unbounded) tangent plane of the torus at its nominal point instead of the torus:
+    # planar and curved regions in one grasp
+    grasp, regs = pipe
+    c = grasp.contacts[1]
+    mixed = (regs[0], PlanarRegion(c.position.copy(), c.frame(), np.inf), regs[2])
+    res = rho_s(grasp, regions=mixed, upper=3.0)
+    assert res.method == "direct" and not res.note
+    assert_consistent(grasp, mixed, res)
+    # Brent's method on zeta* (default settings, tol_rho = 1e-8, run once) gives 2.1737959; the
+    # attained 2.1736544 (C1 and C2 at rest) is 1.4e-4 lower: Algorithm 1 falls short near the root
+    assert res.rho_s <= 2.1737958604 and res.rho_s == pytest.approx(2.1736544, abs=1e-7)
+    assert res.rest == (0, 1)
