@@ -554,12 +554,12 @@ def _restore(loc: _Local, u: np.ndarray, q: np.ndarray, steps: int = 3) -> np.nd
 
 
 def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, levels: int = 12,
-                 level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 500,
+                 level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 1000,
                  n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
                  polish_iters: int = 200,
                  release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
-                 smooth: tuple = (1e-4, 1e-6, 1e-8, 0.0), distinct: float = 0.05,
-                 release_single: bool = False) -> CurvedRhoS:
+                 smooth: tuple = (1e-5, 1e-8), exact_iters: int = 15, distinct: float = 0.05, basin_tol: float = 1e-3,
+                 release_single: bool = False, sphere_local: int = 1) -> CurvedRhoS:
     r""":math:`\rho^s` by the screening and the local solves of the module docstring.
 
     Parameters
@@ -581,18 +581,25 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         every ``pair_level_step``-th level.
     sphere : int
         Size of the deterministic sample of the unit sphere of motions (with antipodes: ``2 sphere``).
-    n_local : int
-        Best distinct screened candidates solved locally; the best of each family (sphere sample,
-        each pair of contacts) is solved too when its screened value is within ``family_ratio``
-        times the best.
+    n_local, sphere_local : int
+        Best distinct screened candidates solved locally; the best of each pair family is solved
+        too when its screened value is within ``family_ratio`` times the best, and the best
+        ``sphere_local`` distinct motions of the sphere sample always.
     rest_rtol : float
         A contact counts as near rest when :math:`\|\delta_i\| \le` ``rest_rtol`` :math:`\|u\|` (unit frame).
     release_iters, release_rounds, polish_iters : int
         SLSQP iterations of a release solve, rounds of release polishing of the best, and SLSQP
         iterations of the final polish of a best with no contact at rest.
+    basin_tol : float
+        A local solve from the screen whose first (coarse) stage ends within this (motion: 1 - cos,
+        offsets: relative) of the best solution so far is stopped there (the same basin).
     improve_rtol : float
         A local solve replaces the best only when it is smaller by this relative amount (so that
         equal values from other modes do not change the reported mode).
+    smooth, exact_iters : tuple of float, int
+        The smoothing ladder of the slip :math:`\sqrt{\|n\times\delta\|^2 + \sigma^2}` (unit frame) of the
+        modes with a slipping contact (conservative: a smoothed feasible point is feasible), and the
+        iterations of the final exact solve.
     zeta_rtol : float
         The attained check: every :math:`\zeta_i \ge -` ``zeta_rtol * scale``.
     """
@@ -654,9 +661,20 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         if len(chosen) >= n_local:
             break
     for fam in sorted({cd[2] for cd in cands}):  # the best of every family too, unless far behind
-        first = next(cd for cd in cands if cd[2] == fam)
-        if all(first is not o for o in chosen) and first[0] <= family_ratio * cands[0][0]:
-            chosen.append(first)
+        # (the sphere sample's screened values are cruder than those of the rest seeds: its best
+        # ``sphere_local`` distinct motions are always solved)
+        picked = [o for o in chosen if o[2] == fam]
+        want = sphere_local if fam == () else 1
+        for cd in cands:
+            if len(picked) >= want:
+                break
+            if cd[2] != fam or any(cd is o for o in chosen):
+                continue
+            if fam != () and cd[0] > family_ratio * cands[0][0]:
+                break
+            if all(abs(float(cd[1] @ o[1])) < math.cos(distinct) for o in picked):
+                chosen.append(cd)
+                picked.append(cd)
 
     tau_max = (1.05 * cap) ** 2
     best = None
@@ -675,9 +693,21 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     def run(rest, sign, z0_u, q0, tag, screened_value, maxiter=100):
         nonlocal best
         z = None
-        for sm in smooth if len(rest) < 2 else (0.0,):  # the smoothed slip, from coarse to fine (see _Local)
+        # the smoothed slip, from coarse to fine (see _Local), then the exact one: a few iterations
+        # only (it crawls when a slipping contact is near its apex; follow() then puts it at rest)
+        ladder = [(sm, maxiter) for sm in smooth] + [(0.0, min(maxiter, exact_iters))] if len(rest) < 2 else [(0.0, maxiter)]
+        for k, (sm, it) in enumerate(ladder):
             loc = _Local(charts, code, mu, ms_u, rest, sign, smooth=sm)
-            z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=maxiter)
+            z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=it)
+            if k == 0 and tag == "screen" and len(ladder) > 1 and best is not None:
+                # the first (coarse) stage reached the basin of the best so far: the rest would retrace it
+                uu = loc.motion(z)
+                uu = _to_original(uu, c, L)
+                if float(uu @ best[1]) > 1.0 - basin_tol and \
+                        np.max(np.abs(z[1:1 + 2 * m].reshape(m, 2) - best[8])) < basin_tol * max(cap, 1.0):
+                    log.append({"mode": "same-basin", "rest": tuple(int(i) for i in rest),
+                                "start": float(screened_value * L), "rho": float(best[0])})
+                    return None
         q = z[1:1 + 2 * m].reshape(m, 2)
         u = loc.motion(z)
         if not np.all(np.isfinite(u)) or np.linalg.norm(u) == 0.0:
@@ -725,10 +755,12 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         if best is None:
             break
         val0, u, q, rest = best[0], best[7], best[8], best[6]
-        if not rest:  # a solution with every contact slipping: one full polish in its own mode
+        if not rest:  # a solution with every contact slipping: a full polish in its own mode
             run((), 1.0, u, q, "polish", val0 / L, maxiter=polish_iters)
             released = best[0] >= val0 * (1 - improve_rtol)
-            break
+            if released:
+                break
+            continue
         for sub_rest in [()] + ([(i,) for i in rest] if len(rest) == 2 and release_single else []):
             out = run(sub_rest, 1.0, u, q, "release", val0 / L, maxiter=release_iters)
             follow(out, sub_rest)

@@ -22,7 +22,7 @@ from graspkit.contact_regions import PlanarRegion, SurfaceRegion, _surface_rho_U
 from graspkit.contacts import zeta as contact_zeta
 from graspkit.geometry.surfaces import Cylinder, TorusSection
 from graspkit.grasp import Grasp
-from graspkit.robustness import rho_s
+from graspkit.robustness import rho_s, zeta_star
 from graspkit.spec import load_grasp_file
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -132,6 +132,10 @@ def test_pipe_rho_s(pipe, pipe_direct):
     # a local minimum: the polish with the rest contacts released finds nothing smaller
     released = [c["rho"] for c in res.candidates if c["mode"] == "release"]
     assert released and min(released) >= res.rho_s * (1 - 1e-9)
+    # Algorithm 1 just below finds no consistent motion (its zeta* is attained, a lower bound of the
+    # maximum: a value >= 0 there would prove the direct value not minimal; < 0 is only consistent)
+    below = zeta_star(grasp, res.rho_s * (1 - 1e-6), regions=regs)
+    assert below.zeta_star < 0
 
 
 def test_pipe_default_upper_and_json(pipe, pipe_direct):
