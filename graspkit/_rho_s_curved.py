@@ -619,14 +619,11 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     ztol = zeta_rtol * scale
 
     def screened(U, skip=()):
+        """max_i of the grid estimates of d_i(u) over the contacts not in ``skip`` (N,)."""
         D = np.zeros(len(U))
-        J = []
         for i in range(m):
-            if i in skip:
-                J.append(None)
-                continue
-            di = _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i]))
-            D = np.maximum(D, di)
+            if i not in skip:
+                D = np.maximum(D, _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i])))
         return D
 
     # family 1: the sphere sample (mode: no contact at rest)
@@ -728,14 +725,12 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         if out is None or not out[3]:
             return
         val, u, q, _ = out
-        near = []
-        for i in range(m):
-            r = charts[i].frames(q[i])[0]
-            d = u[:3] + np.cross(u[3:], r)
-            if i not in rest and np.linalg.norm(d) <= rest_rtol * np.linalg.norm(u):
-                near.append(i)
+        slip = np.array([np.linalg.norm(u[:3] + np.cross(u[3:], charts[i].frames(q[i])[0])) for i in range(m)])
+        near = [i for i in range(m) if i not in rest and slip[i] <= rest_rtol * np.linalg.norm(u)]
         new = tuple(sorted(set(rest) | set(near)))
-        if near and len(new) <= 2:
+        if len(new) > 2:  # more than two near rest: the two nearest
+            new = tuple(sorted(sorted(new, key=lambda i: slip[i])[:2]))
+        if near and new != tuple(sorted(rest)):
             sign = 1.0
             if len(new) == 2:
                 rj = charts[new[0]].frames(q[new[0]])[0]
