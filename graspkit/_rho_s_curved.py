@@ -314,6 +314,43 @@ def _pair_seeds(ga: _Grid, gb: _Grid, ca: Chart, cb: Chart, lev_a: np.ndarray, l
 # ----------------------------------------------------------------------------- the local problem
 
 
+def _c(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _d(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _hard_piece(u, r, n, dr, dn, mu, sigma):
+    r""":math:`\zeta = n^T\delta - \mu\sqrt{\|n\times\delta\|^2 + \sigma^2}` (frictionless: ``mu = 0``) and its
+    gradients in ``u`` (6,) and in ``q`` (2,) at a point ``r`` with normal ``n`` and derivatives ``dr``,
+    ``dn`` (two columns each), all plain floats (see :meth:`_Local._zeta_pieces`)."""
+    eps, phi = u[:3], u[3:]
+    fr = _c(phi, r)
+    d = (eps[0] + fr[0], eps[1] + fr[1], eps[2] + fr[2])
+    dq = [_c(phi, col) for col in dr]  # d delta / d q_j
+    val = _d(n, d)
+    rn = _c(r, n)
+    gu = [n[0], n[1], n[2], rn[0], rn[1], rn[2]]
+    gq = [_d(dn[j], d) + _d(n, dq[j]) for j in range(2)]
+    if mu == 0.0:
+        return val, np.array(gu), np.array(gq)
+    cv = _c(n, d)
+    q = math.sqrt(_d(cv, cv) + sigma * sigma)
+    if q > 0.0:
+        a = (cv[0] / q, cv[1] / q, cv[2] / q)
+    else:
+        a = (0.0, 0.0, 0.0)
+    an = _c(a, n)
+    ran = _c(r, an)
+    da = _c(d, a)
+    gu = [gu[0] - mu * an[0], gu[1] - mu * an[1], gu[2] - mu * an[2],
+          gu[3] - mu * ran[0], gu[4] - mu * ran[1], gu[5] - mu * ran[2]]
+    gq = [gq[j] - mu * (_d(da, dn[j]) + _d(an, dq[j])) for j in range(2)]
+    return val - mu * q, np.array(gu), np.array(gq)
+
+
 class _Local:
     r"""The non-linear program of one mode (``rest``: the contacts held at rest; ``sign`` the sense of
     the rotation of a two-contact rest mode), variables ``z = (tau, q_1..q_m, motion variables)``:
@@ -365,6 +402,7 @@ class _Local:
         jets = [self.ch[i].jet(z[1 + 2 * i:3 + 2 * i]) for i in range(m)]
         u, du = self._motion(z, jets)
         eps, phi = u[:3], u[3:]
+        ul = u.tolist()
         cons, grads = [], []
         for i in range(m):
             r, n, dr, dn = jets[i]
@@ -376,9 +414,12 @@ class _Local:
             grads.append(g)
             if i in self.rest:
                 continue
-            d = eps + _cross3(phi, r)
-            dd_q = _skew(phi) @ dr  # d delta / d q_i (3, 2)
-            pieces = self._zeta_pieces(i, u, d, r, n, dr, dn, dd_q)
+            if self.code[i] in (0, 1):  # the common models in plain floats (small arrays are slow)
+                pieces = [_hard_piece(ul, r.tolist(), n.tolist(), dr.T.tolist(), dn.T.tolist(),
+                                      float(self.mu[i]) if self.code[i] == 1 else 0.0, self.smooth)]
+            else:
+                d = eps + _cross3(phi, r)
+                pieces = self._zeta_pieces(i, u, d, r, n, dr, dn, _skew(phi) @ dr)
             for val, gu, gq in pieces:
                 g = gu @ du
                 g[1 + 2 * i:3 + 2 * i] += gq
@@ -558,7 +599,8 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                  n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
                  polish_iters: int = 200,
                  release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
-                 smooth: tuple = (1e-5, 1e-8), exact_iters: int = 15, distinct: float = 0.05, basin_tol: float = 1e-3,
+                 smooth: tuple = (1e-5, 1e-8), exact_iters: int = 15, stage_ftol: float = 1e-12, distinct: float = 0.05,
+                 basin_tol: float = 1e-3,
                  release_single: bool = False, sphere_local: int = 1) -> CurvedRhoS:
     r""":math:`\rho^s` by the screening and the local solves of the module docstring.
 
@@ -695,7 +737,8 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         ladder = [(sm, maxiter) for sm in smooth] + [(0.0, min(maxiter, exact_iters))] if len(rest) < 2 else [(0.0, maxiter)]
         for k, (sm, it) in enumerate(ladder):
             loc = _Local(charts, code, mu, ms_u, rest, sign, smooth=sm)
-            z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=it)
+            z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=it,
+                               ftol=1e-15 if k == len(ladder) - 1 else stage_ftol)
             if k == 0 and tag == "screen" and len(ladder) > 1 and best is not None:
                 # the first (coarse) stage reached the basin of the best so far: the rest would retrace it
                 uu = loc.motion(z)
