@@ -18,8 +18,11 @@ Contacts at rest
 A contact at rest (:math:`\delta_i = \varepsilon + \varphi\times r_i = 0`, the apex of its cone, where
 :math:`\zeta_i` is not differentiable) lies on the zero-pitch screw axis of the motion.  Such
 optima are the rule, not the exception: on the pipe of Example 2 the optimum at
-:math:`\rho^s = 1.8879510` has C1 and C3 at rest, the motion being a rotation about the line through
-them, and C2 slipping on the boundary of its region.  The local problem is therefore solved in
+:math:`\rho^s = 1.8879486` has C1 and C3 at rest, the motion being a rotation about the line through
+them, and C2 slipping on the boundary of its region (Brent's method on Algorithm 1's :math:`\zeta^*`
+returns 1.8879510: Algorithm 1 falls short of the maximum near :math:`\rho^s`).  They are not
+always optimal: on the pipe at :math:`\kappa = 4` the rotation about the line through C1 and C3
+reaches 0.4884333, while the optimum, 0.4865356, has every contact slipping.  The local problem is therefore solved in
 *modes* by the set ``rest`` of contacts held at rest, with the motion parametrised so that they are:
 
 * ``rest = ()``: ``u`` free with :math:`\|u\|^2 = 1`;
@@ -33,7 +36,11 @@ carry the smooth pieces of :math:`\zeta_i \ge 0` (hard: :math:`d_n - \mu\|n\time
 elliptic: :math:`d_n - \sqrt{\mu^2 q^2 + \mu_s^2 d_s^2} \ge 0`; soft linear: three pieces, the
 ``max`` split; frictionless: :math:`d_n \ge 0`).  Each mode is solved by SLSQP with analytic
 gradients in the variables ``tau = t^2``, ``q_i`` (the parameter offsets scaled to length),
-motion variables, in a centred frame of unit size.
+motion variables, in a centred frame of unit size.  In the modes with fewer than two contacts at
+rest a slipping contact may come near its apex, where SLSQP crawls: the slip
+:math:`\|n\times\delta\|` is first replaced by :math:`\sqrt{\|n\times\delta\|^2 + \sigma^2}`
+(:math:`\sigma` = 1e-5, then 1e-8, unit frame; smooth, and conservative -- a smoothed feasible point
+is feasible), then a few exact iterations follow.
 
 Screening and refinement
 ------------------------
@@ -46,8 +53,9 @@ motion is :math:`\max_i \hat d_i(u)`, :math:`\hat d_i` the smallest grid distanc
 unit sphere :math:`S^5` (mode ``()``) and the rotations about the lines through two grid points on
 the same level (mode ``(j, k)``; both senses).  The best distinct candidates are solved locally;
 from each local solution, contacts found near rest are put at rest and the mode re-solved, and the
-solution of a rest mode is polished again with its contacts released (``()`` and one rest
-contact) -- a local-optimality check across the kink.
+best solution of a rest mode is polished again with its contacts released (mode ``()``,
+smoothed) -- a local-optimality check across the kink, which also finds the lower all-slipping
+optima -- until that no longer lowers it.
 
 What the answer is
 ------------------
@@ -57,8 +65,13 @@ surfaces, at which :math:`\zeta_i` is recomputed exactly
 slipping contacts (rounding); the value is :math:`\max_i\|r_i - r_{0i}\|` of those positions.  So it
 is an upper bound of :math:`\rho^s` up to rounding.  That it is the minimum rests on the screening
 (not certified): a local minimum (SLSQP's first-order conditions, and no descent when the rest
-contacts are released) of the best basin found.  The caller falls back to Brent's method on
-:math:`\zeta^*` when no candidate passes the checks.
+contacts are released, to the smoothing: on the pipe the released polish ends 5e-8 above) of the
+best basin found.  Against a search about ten times denser (3000 sphere motions, 24 x 40 grids,
+pairs on every level, 10 local solves) on 15 random grasps of 3-4 hard and soft contacts on
+cylinders and tori, the defaults agreed to 1e-8 on 13, found nothing on 1 (near the cap; the
+caller then confirms by Algorithm 1 or falls back) and a higher local minimum on 1 (3.634 against
+3.465, 4 contacts).  The caller falls back to Brent's method on :math:`\zeta^*` when no candidate
+passes the checks.
 
 References
 ----------
@@ -595,7 +608,7 @@ def _restore(loc: _Local, u: np.ndarray, q: np.ndarray, steps: int = 3) -> np.nd
 
 
 def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, levels: int = 12,
-                 level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 1000,
+                 level_points: int = 20, pair_points: int = 10, pair_level_step: int = 2, sphere: int = 3000, sphere_keep: int = 400,
                  n_local: int = 4, family_ratio: float = 2.5, rest_rtol: float = 1e-3, release_iters: int = 25,
                  polish_iters: int = 200,
                  release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
@@ -621,8 +634,9 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     pair_points, pair_level_step : int
         Points per level of each contact for the rotations about lines through two of them, on
         every ``pair_level_step``-th level.
-    sphere : int
-        Size of the deterministic sample of the unit sphere of motions (with antipodes: ``2 sphere``).
+    sphere, sphere_keep : int
+        Size of the deterministic sample of the unit sphere of motions (with antipodes: ``2 sphere``),
+        ranked on a coarse subgrid; the best ``sphere_keep`` are screened on the full grids.
     n_local, sphere_local : int
         Best distinct screened candidates solved locally; the best of each pair family is solved
         too when its screened value is within ``family_ratio`` times the best, and the best
@@ -668,8 +682,16 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                 D = np.maximum(D, _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i])))
         return D
 
-    # family 1: the sphere sample (mode: no contact at rest)
+    # family 1: the sphere sample (mode: no contact at rest), ranked on a coarse subgrid first (every
+    # third level, every other point), the best ``sphere_keep`` on the full grids
     U1 = _sphere5(sphere)
+    sel = np.concatenate([[0]] + [1 + lv * level_points + np.arange(0, level_points, 2)
+                                  for lv in range(2, levels, 3)])
+    coarse = [_Grid(*(getattr(G, f)[sel] for f in ("q", "dist", "wn", "wo", "wt", "ws"))) for G in grids]
+    Dc = np.zeros(len(U1))
+    for i in range(m):
+        Dc = np.maximum(Dc, _screen_dist(coarse[i], U1, int(code[i]), float(mu[i]), float(ms_u[i])))
+    U1 = U1[np.argsort(Dc)[:sphere_keep]]
     D1 = screened(U1)
     cands = [(float(D1[k]), U1[k], (), 1.0) for k in np.argsort(D1)[: 4 * n_local] if np.isfinite(D1[k])]
     nscreen = len(U1)

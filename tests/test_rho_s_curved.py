@@ -238,3 +238,21 @@ def test_mixed_planar_and_curved(pipe):
     # attained 2.1736544 (C1 and C2 at rest) is 1.4e-4 lower: Algorithm 1 falls short near the root
     assert res.rho_s <= 2.1737958604 and res.rho_s == pytest.approx(2.1736544, abs=1e-7)
     assert res.rest == (0, 1)
+
+
+def test_falls_back_to_brent_when_its_checks_fail(monkeypatch):
+    # random grasp 4 is force-closure up to upper = 4 (Brent needs only steps 1-2 there: fast)
+    import graspkit._rho_s_curved as cv
+    from graspkit.errors import SpecError
+
+    grasp, regs = random_grasp(4)
+    up = min(4.0, min(r.rho_U for r in regs))
+    res = rho_s(grasp, regions=regs, upper=up)
+    assert res.method == "direct" and res.limited_by_rho_U and res.rho_s == up  # confirmed by Algorithm 1
+
+    def broken(*a, **k):
+        raise SpecError("regions: not supported")
+
+    monkeypatch.setattr(cv, "direct_rho_s", broken)
+    res = rho_s(grasp, regions=regs, upper=up)
+    assert res.method == "brent" and res.limited_by_rho_U and "Brent's method used" in res.note
