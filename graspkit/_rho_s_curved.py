@@ -66,12 +66,13 @@ slipping contacts (rounding); the value is :math:`\max_i\|r_i - r_{0i}\|` of tho
 is an upper bound of :math:`\rho^s` up to rounding.  That it is the minimum rests on the screening
 (not certified): a local minimum (SLSQP's first-order conditions, and no descent when the rest
 contacts are released, to the smoothing: on the pipe the released polish ends 5e-8 above) of the
-best basin found.  Against a search about ten times denser (3000 sphere motions, 24 x 40 grids,
-pairs on every level, 10 local solves) on 15 random grasps of 3-4 hard and soft contacts on
-cylinders and tori, the defaults agreed to 1e-8 on 13, found nothing on 1 (near the cap; the
-caller then confirms by Algorithm 1 or falls back) and a higher local minimum on 1 (3.634 against
-3.465, 4 contacts).  The caller falls back to Brent's method on :math:`\zeta^*` when no candidate
-passes the checks.
+best basin found.  Against a much denser search (12000 sphere motions of which 3000 on the full
+grids, 24 x 40 grids, pairs of 20 points on every level, 10 local solves, single releases too) on
+15 random force-closure grasps of 3-4 hard and soft contacts on cylinders and tori, the defaults
+agreed on all 15 to 1e-8 (one of them: nothing consistent below the cap in both).  With a sample of
+1000 motions screened on the full grids instead, two of them were missed (nothing found near the
+cap; 3.634 against 3.465 on 4 contacts).  The caller falls back to Brent's method on
+:math:`\zeta^*` when no candidate passes the checks.
 
 References
 ----------
