@@ -238,13 +238,16 @@ def test_not_force_closure_and_rho_U(wedge):
     assert r.rho_s == 2.0 and r.limited_by_rho_U
 
 
-def test_curved_regions_fall_back_to_brent():
+def test_curved_regions_use_the_curved_direct_method():
+    # the pipe's regions are curved: "direct" is the curved direct method (graspkit._rho_s_curved), not
+    # the structural one; below rho^s = 1.8879486 nothing is consistent, so with upper = 0.5 the answer
+    # is the cap, reported as limited by it
     from graspkit.spec import load_grasp_file
 
     gf = load_grasp_file(EXAMPLES / "pipe.yaml")
-    if any(getattr(reg, "kind", "") == "surface" for reg in contact_regions(gf)):
-        r = rho_s(gf, upper=0.5, method="direct", samples=300, random_starts=20, n_polish=2)
-        assert r.method == "brent"
+    assert any(getattr(reg, "kind", "") == "surface" for reg in contact_regions(gf))
+    r = rho_s(gf, upper=0.5, method="direct", samples=300, random_starts=20, n_polish=2)
+    assert r.method == "direct" and r.limited_by_rho_U and r.rho_s == 0.5
 
 
 _seeded_grasp = seeded_planar_face_grasp  # graspkit.testing: the seeded stream of random planar-face grasps

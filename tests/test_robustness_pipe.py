@@ -258,13 +258,14 @@ def test_table2(pipe_file, regions, bisection):
 def test_rho_s_and_the_sign_at_rho_s(pipe_file, regions, bisection):
     bisection, runs = bisection
     # "Algorithm 2 terminates at rho_1 = 1.8879 and rho_2 = 1.8880. Then rho^S = 1.8880": reproduced
-    # (rho_1 = 1.887909, rho_2 = 1.888000, rho^s = 1.887955).  The root of zeta*(rho) itself is
-    # 1.8879510 (Brent, method="direct").
+    # (rho_1 = 1.887909, rho_2 = 1.888000, rho^s = 1.887955).  rho^s itself is 1.8879486 (the curved
+    # direct method, tests/test_rho_s_curved.py: an attained placement; Brent's root of Algorithm 1's
+    # zeta*(rho), 1.8879510, is 2.4e-6 high because Algorithm 1 falls ~2e-6 short near rho^s).
     r1, r2 = bisection.bracket
     assert r1 == pytest.approx(1.8879, abs=5e-5) and r2 == pytest.approx(1.8880, abs=5e-5)
     assert round(bisection.rho_s, 4) == 1.8880
     # "... for which -0.0001e-1 < zeta* < 0": not so -- the bisection's midpoint 1.8879547 lies above
-    # the root 1.8879510, and a motion attaining zeta = +6e-7 > 0 there is found (and recomputed
+    # rho^s = 1.8879486, and a motion attaining zeta = +6e-7 > 0 there is found (and recomputed
     # independently), so zeta*(rho^s) >= 6e-7 > 0.  (The paper's own bisection values near the root
     # were found short, loop 13 above, which moves its root up.)
     P = runs[-1][0]  # the bisection's problem: continuation from its runs

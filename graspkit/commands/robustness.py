@@ -63,8 +63,13 @@ def _run(args: argparse.Namespace) -> int:
     elif args.rho_s:
         res = rb.rho_s(gf, args.kappa, method=args.method, upper=args.upper, seed=args.seed)
         doc.update(res.to_dict())
-        how = (f"{res.solves} convex solves over rotation directions" if res.method == "direct"
-               else f"{res.evaluations} runs of Algorithm 1")
+        curved = any(getattr(r, "kind", "") == "surface" for r in regs)
+        if res.method != "direct":
+            how = f"{res.evaluations} runs of Algorithm 1"
+        elif curved:
+            how = f"{res.solves} local solves" + (f", contacts at rest {[i + 1 for i in res.rest]}" if res.rest else "")
+        else:
+            how = f"{res.solves} convex solves over rotation directions"
         lines = [f"{gf.source}: rho^s = {res.rho_s:.6f} {units} (kappa = {args.kappa:g}, {res.method}, {how})"]
         if res.motion is not None and not res.limited_by_rho_U:
             lines.append("  u at rho^s = [" + ", ".join(f"{v:.6g}" for v in res.motion) + "]   [epsilon; phi]")
