@@ -287,6 +287,7 @@ class _SocpOut:
     primal: np.ndarray  # (N,) attained objective of the last iterate (an upper bound of the relaxed optimum)
     z: np.ndarray
     iterations: int
+    work: int = 0  # problem-iterations (sum over the Newton steps of the problems still running)
 
 
 def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.ndarray, tau0: np.ndarray,
@@ -305,10 +306,12 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
     done = np.zeros(N, dtype=bool)
     At = np.swapaxes(A, 1, 2)
     k_it = 0
+    work = 0
     for k_it in range(1, max_iter + 1):
         act = np.flatnonzero(~done)
         if act.size == 0:
             break
+        work += act.size
         Aa, Ata, ba, za, ta = A[act], At[act], b[act], z[act], tau[act]
         s = np.einsum("nmj,nj->nm", Aa, za) + ba
         grad, wdiag, lowrank, _, _, _, _ = _cone_terms(s, None, cones)
@@ -345,7 +348,7 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         primal = z[act, it]
         fin = (primal - lower[act] <= gap_tol[act]) | (lower[act] >= stop_at[act]) | (primal < split_below[act])
         done[act[fin]] = True
-    return _SocpOut(lower=lower, primal=z[:, it].copy(), z=z, iterations=k_it)
+    return _SocpOut(lower=lower, primal=z[:, it].copy(), z=z, iterations=k_it, work=work)
 
 
 # ----------------------------------------------------------------------------- the two relaxations
@@ -391,7 +394,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return S
 
 
-def _shared_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray):
+def _shared_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, warm=None):
     """The shared relaxation of caps (centres c (N, 3), radii alpha (N,)) as A z + b in K.
 
     z = (eps (3), w (2), t, x_1..x_m (2 each), p_1..p_m (3 each)); rows: contact 4-cones (m), the
@@ -442,10 +445,22 @@ def _shared_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray):
     for i in range(m):
         z0[:, ip(i):ip(i) + 3] = pi_[:, i, None] * D.n[i]
     z0[:, 5] = 2.0 * pi_.max(1) / ra + 1e-3
-    return A, b, cones, 5, z0
+    tau0 = np.maximum(z0[:, 5], 1e-3) / cones.nu
+    if warm is not None:  # a point of v(c) with every zeta_i >= 0: w = 0 and p_i = pi n_i, pi = tan(alpha) t / 2
+        e_w, x_w, ok = warm
+        t_w = 1.1 * np.hypot(x_w[..., 0], x_w[..., 1]).max(1) + 1e-9
+        lift = 0.5 * ra * t_w
+        z0[ok] = 0.0
+        z0[ok, 0:3] = e_w[ok]
+        z0[ok, 5] = t_w[ok]
+        for i in range(m):
+            z0[ok, ix(i):ix(i) + 2] = x_w[ok, i]
+            z0[ok, ip(i):ip(i) + 3] = lift[ok, None] * D.n[i]
+        tau0[ok] = warm_tau * lift[ok]
+    return A, b, cones, 5, z0, tau0
 
 
-def _lipschitz_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray):
+def _lipschitz_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, warm=None):
     """The Lipschitz relaxation (module docstring): z = (eps (3), t, x_1..x_m); rows: contact 4-cones
     with d_n raised by K beta (|R0_i| + t) + K^s beta, the 3-cones (t, x_i), the soft linear pairs raised
     by beta (|R0_i| + t) + mu_s beta."""
@@ -489,20 +504,102 @@ def _lipschitz_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray):
         t0 = np.maximum(t0, t_l.max(1))
     z0 = np.zeros((N, n))
     z0[:, 3] = 2.0 * t0 + 1.0
-    return A, b, cones, 3, z0
+    tau0 = np.maximum(z0[:, 3], 1e-3) / cones.nu
+    if warm is not None:  # a point of v(c) with every zeta_i >= 0 (the raised cones are then strictly met)
+        e_w, x_w, ok = warm
+        t_w = 1.1 * np.hypot(x_w[..., 0], x_w[..., 1]).max(1) + 1e-9
+        z0[ok, 0:3] = e_w[ok]
+        z0[ok, 3] = t_w[ok]
+        z0[ok, 4:] = x_w[ok].reshape(ok.sum(), -1)
+        tau0[ok] = warm_tau * beta[ok] * t_w[ok]
+    return A, b, cones, 3, z0, tau0
+
+
+def _exact_rows(D: st.StructuralData, c: np.ndarray, phase1: bool, T: float):
+    """v(c) itself (unit c (N, 3)) as A z + b in K, z = (eps (3), theta, x_1..x_m).  Phase 2: theta = t, the
+    objective; rows: contact 4-cones, (t, x_i), soft linear pairs.  Phase 1: theta = sigma raises every
+    d_n (min sigma: sigma < 0 is a strictly feasible point) and the 3-cones are (T, x_i)."""
+    N, m = len(c), D.m
+    n = 4 + 2 * m
+    dcoef = np.zeros((N, m, 3, n))
+    dcoef[..., 0:3] = np.eye(3)
+    co, ct = st._cross(c[:, None, :], D.o[None]), st._cross(c[:, None, :], D.t[None])
+    for i in range(m):
+        dcoef[:, i, :, 4 + 2 * i] = co[:, i]
+        dcoef[:, i, :, 5 + 2 * i] = ct[:, i]
+    d0 = st._cross(c[:, None, :], D.R0[None])
+    scoef = np.zeros((N, m, n))
+    s0 = c @ D.n.T
+    hc = np.zeros((N, m, n))
+    hc[..., 3] = 1.0 if phase1 else 0.0
+    h0 = np.zeros((N, m))
+    cA, cb, lA, lb = _contact_rows(D, dcoef, d0, scoef, s0, hc, h0, hc, h0)
+    xA = np.zeros((N, m, 3, n))
+    xb = np.zeros((N, m, 3))
+    for i in range(m):
+        if phase1:
+            xb[:, i, 0] = T
+        else:
+            xA[:, i, 0, 3] = 1.0
+        xA[:, i, 1:, 4 + 2 * i:6 + 2 * i] = np.eye(2)
+    nl = lA.shape[1]
+    A = np.concatenate([cA.reshape(N, -1, n), xA.reshape(N, -1, n), lA], 1)
+    b = np.concatenate([cb.reshape(N, -1), xb.reshape(N, -1), lb], 1)
+    return A, b, _Cones(soc=((0, m, 4), (4 * m, m, 3)), lin=(7 * m, nl)), cb, lb
+
+
+def exact_v(D: st.StructuralData, c: np.ndarray, cap: float, *, gap_tol: float | np.ndarray = 1e-9,
+            max_iter: int = 300):
+    """v at unit directions ``c`` (N, 3) below the scaled ``cap``, by the barrier of this module (phase 1
+    from eps = 0, x = 0, then phase 2 from its strictly feasible point).  Returns ``(t, lower, eps, x)``:
+    ``t`` the attained value of a strictly feasible point ``(eps, x)`` (``inf`` where phase 1 found none),
+    ``lower`` a certified lower bound of v (``cap`` where phase 1 certified that no point with
+    ``|x_i| <= cap`` has every zeta_i > 0)."""
+    N, m = len(c), D.m
+    A, b, cones, cb, lb = _exact_rows(D, c, True, cap)
+    need = np.sqrt((cb[..., 1:] ** 2).sum(-1)) - cb[..., 0]
+    if lb.shape[1]:
+        k = lb.shape[1] // 2
+        need = np.concatenate([need, np.maximum(-lb[:, :k], -lb[:, k:])], axis=1)
+    z0 = np.zeros((N, 4 + 2 * m))
+    z0[:, 3] = need.max(1) + 1.0
+    tau0 = np.full(N, 1.0 / cones.nu)
+    # stop as soon as sigma < 0 (strictly feasible) or certified sigma* >= 0 (no interior point)
+    p1 = _barrier_solve(A, b, cones, 3, z0, tau0, np.full(N, -np.inf), np.zeros(N), np.full(N, -1e-9), max_iter=max_iter)
+    ok = p1.primal < 0
+    t_out, lo_out = np.full(N, np.inf), np.where(ok, -np.inf, np.where(p1.lower >= 0, cap, -np.inf))
+    e_out, x_out = np.zeros((N, 3)), np.zeros((N, m, 2))
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        A2, b2, cones2, _, _ = _exact_rows(D, c[idx], False, cap)
+        z = p1.z[idx].copy()
+        xs = z[:, 4:].reshape(len(idx), m, 2)
+        z[:, 3] = np.hypot(xs[..., 0], xs[..., 1]).max(1) - p1.primal[idx] + 1e-12
+        tau2 = np.maximum(-p1.primal[idx], 1e-12) / cones2.nu
+        g = np.broadcast_to(np.asarray(gap_tol, dtype=float), (N,))[idx].copy()
+        p2 = _barrier_solve(A2, b2, cones2, 3, z, tau2, g, np.full(len(idx), np.inf), np.full(len(idx), -np.inf),
+                            max_iter=max_iter)
+        e_out[idx] = p2.z[:, 0:3]
+        x_out[idx] = p2.z[:, 4:].reshape(len(idx), m, 2)
+        t_out[idx] = np.hypot(x_out[idx, :, 0], x_out[idx, :, 1]).max(1)
+        lo_out[idx] = p2.lower
+    return t_out, lo_out, e_out, x_out
 
 
 _DEBUG = False
+_DEBUG_CAPS: list = []
+warm_tau = 0.05
 _RELAXATIONS = {"shared": _shared_problem, "lipschitz": _lipschitz_problem}
 
 
 def cap_lower_bound(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, *, relaxation: str = "shared",
                     gap_tol: float | np.ndarray = 1e-7, stop_at: float | np.ndarray = np.inf,
-                    split_below: float | np.ndarray = -np.inf, max_iter: int = 300) -> _SocpOut:
+                    split_below: float | np.ndarray = -np.inf, max_iter: int = 300, warm=None) -> _SocpOut:
     """Certified lower bounds (scaled units) of v over the caps of unit centres ``c`` (N, 3) and angular
     radii ``alpha`` (N,) (``0 < alpha < pi/2``), one relaxed SOCP each (module docstring), solved until
     its own duality gap is below ``gap_tol`` (absolute, scaled), its bound reaches ``stop_at`` or its
-    attained relaxed value falls below ``split_below``.
+    attained relaxed value falls below ``split_below``.  ``warm = (eps (N, 3), x (N, m, 2), ok (N,))``:
+    points of v(c) (scaled, at the unit centres) with every zeta_i >= 0 where ``ok``, to start from.
     ``lower`` is ``-inf`` where no certificate was found within ``max_iter`` Newton steps."""
     c = np.asarray(c, dtype=float)
     c = c / np.linalg.norm(c, axis=1, keepdims=True)
@@ -510,8 +607,7 @@ def cap_lower_bound(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, *, r
     N = len(c)
     if N == 0:
         return _SocpOut(np.zeros(0), np.zeros(0), np.zeros((0, 0)), 0)
-    A, b, cones, it, z0 = _RELAXATIONS[relaxation](D, c, alpha)
-    tau0 = np.maximum(z0[:, it], 1e-3) / cones.nu
+    A, b, cones, it, z0, tau0 = _RELAXATIONS[relaxation](D, c, alpha, warm)
     gap = np.broadcast_to(np.asarray(gap_tol, dtype=float), (N,)).copy()
     stop = np.broadcast_to(np.asarray(stop_at, dtype=float), (N,)).copy()
     split = np.broadcast_to(np.asarray(split_below, dtype=float), (N,)).copy()
@@ -580,7 +676,7 @@ class BoundResult:
 
 def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves: int = 200_000, batch: int = 64,
             seeds: np.ndarray | None = None, relaxation: str = "shared", max_level: int = 30,
-            early_stop: bool = True) -> BoundResult:
+            early_stop: bool = True, use_warm: bool = True) -> BoundResult:
     """A certified bracket of min over unit ``phi`` of v(phi) below the scaled cap ``cap`` (module docstring).
 
     ``seeds`` (K, 3): extra directions whose ``v`` starts the upper bound (e.g. the structural search's
@@ -598,11 +694,15 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     max_depth = 0
     tau_up = lambda u: max(1e-13, 1e-3 * rtol * (u if np.isfinite(u) else cap) / D.nu)  # noqa: E731
 
+    last = [None]
+    work = [0]
+
     def take_upper(phi):
         nonlocal U, best, solves, newton
         if len(phi) == 0:
             return
         val, sol = _attained(D, phi, cap, tau_up(U))
+        last[0] = (sol.eps, sol.x, np.isfinite(val))
         solves += len(phi)
         newton += sol.iterations
         j = int(np.argmin(val))
@@ -618,15 +718,21 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         nonlocal solves, newton, floor
         lbs = np.maximum(lb_parent, cap_screen(D, c, 2 * np.sin(al / 2)))
         keep = _prune(lbs)
-        take_upper(c[keep])
+        ik = np.flatnonzero(keep)
+        take_upper(c[ik])
+        w_e, w_x, w_ok = np.zeros((len(c), 3)), np.zeros((len(c), D.m, 2)), np.zeros(len(c), dtype=bool)
+        if ik.size:
+            w_e[ik], w_x[ik], w_ok[ik] = last[0]
         keep &= lbs < thr()
         idx = np.flatnonzero(keep)
         if idx.size:
             out = cap_lower_bound(D, c[idx], al[idx], relaxation=relaxation,
                                   gap_tol=0.1 * rtol * (U if np.isfinite(U) else cap), stop_at=thr(),
-                                  split_below=U * (1 - rtol) if early_stop else -np.inf)
+                                  split_below=U * (1 - rtol) if early_stop else -np.inf,
+                                  warm=(w_e[idx], w_x[idx], w_ok[idx] & use_warm))
             solves += idx.size
             newton += out.iterations
+            work[0] += out.work
             lbs[idx] = np.maximum(lbs[idx], out.lower)
         keep = lbs < thr()
         floor = min(floor, float(lbs[~keep].min()) if (~keep).any() else np.inf)
@@ -671,6 +777,11 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         tris, c, al = np.concatenate([tris, nt]), np.concatenate([c, nc]), np.concatenate([al, na])
         lb, depth = np.concatenate([lb, nl]), np.concatenate([depth, nd])
     lower = min(float(lb.min()) if len(lb) else np.inf, floor)
+    if _DEBUG:
+        print("relaxed problem-iterations", work[0])
+        o = np.argsort(lb)[:8]
+        _DEBUG_CAPS.clear()
+        _DEBUG_CAPS.extend([c[o], al[o], lb[o], depth[o]])
     L = D.L
     if best is None:
         return BoundResult(lower * L, np.inf, None, None, None, solves, max_depth, converged, batches, len(lb), newton)
