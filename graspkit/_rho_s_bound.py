@@ -676,7 +676,7 @@ class BoundResult:
 
 def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves: int = 200_000, batch: int = 64,
             seeds: np.ndarray | None = None, relaxation: str = "shared", max_level: int = 30,
-            early_stop: bool = True, use_warm: bool = True) -> BoundResult:
+            early_stop: bool = True, use_warm: bool = True, tighten_rounds: int = 4) -> BoundResult:
     """A certified bracket of min over unit ``phi`` of v(phi) below the scaled cap ``cap`` (module docstring).
 
     ``seeds`` (K, 3): extra directions whose ``v`` starts the upper bound (e.g. the structural search's
@@ -776,6 +776,17 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         nt, nc, na, nl, nd = evaluate(kids, kc, ka, klb, kdep)
         tris, c, al = np.concatenate([tris, nt]), np.concatenate([c, nc]), np.concatenate([al, na])
         lb, depth = np.concatenate([lb, nl]), np.concatenate([depth, nd])
+    if not converged and len(lb):
+        # the budget ran out: the smallest bounds may be inherited or from solves stopped early (they
+        # were to be split); solve the relaxations of the lowest caps to their gap for an honest bracket
+        for _ in range(tighten_rounds):
+            o = np.argsort(lb, kind="stable")[: 2 * batch]
+            out = cap_lower_bound(D, c[o], al[o], relaxation=relaxation, gap_tol=0.1 * rtol * (U if np.isfinite(U) else cap))
+            solves += len(o)
+            new = np.maximum(lb[o], out.lower)
+            if not (new > lb[o]).any():
+                break
+            lb[o] = new
     lower = min(float(lb.min()) if len(lb) else np.inf, floor)
     if _DEBUG:
         print("relaxed problem-iterations", work[0])
