@@ -288,6 +288,7 @@ class _SocpOut:
     z: np.ndarray
     iterations: int
     work: int = 0  # problem-iterations (sum over the Newton steps of the problems still running)
+    s: np.ndarray | None = None  # (N, M) constraint values A z + b at the last iterate
 
 
 def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.ndarray, tau0: np.ndarray,
@@ -322,10 +323,15 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
             Ak = Aa[:, start:start + k * d].reshape(len(act), k, d, n)
             U = np.einsum("nkd,nkdj->nkj", u, Ak)
             H += np.swapaxes(U, 1, 2) @ U
+        bad = ~(np.isfinite(H).all((1, 2)) & np.isfinite(g).all(1))
+        if bad.any():  # lost (numerically): stop these problems with the certificate they have
+            H[bad], g[bad] = np.eye(n), 0.0
+            done[act[bad]] = True
         try:
             dz = -np.linalg.solve(H, g[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            dz = -(np.linalg.pinv(H) @ g[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # singular: a regularised step (the certificate's residual is measured)
+            reg = 1e-13 * np.abs(np.einsum("nii->n", H))[:, None, None] * np.eye(n) + 1e-300 * np.eye(n)
+            dz = -np.linalg.solve(H + reg, g[..., None])[..., 0]
         dec = -(g * dz).sum(1)
         ds = np.einsum("nmj,nj->nm", Aa, dz)
         # the dual certificate of this Newton system: A^T lam = e_it
@@ -347,8 +353,10 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         tau[act] = np.where(cen, ta / tau_factor, ta)
         primal = z[act, it]
         fin = (primal - lower[act] <= gap_tol[act]) | (lower[act] >= stop_at[act]) | (primal < split_below[act])
+        fin |= alpha == 0  # stalled (no descent within rounding): keep the certificate found so far
         done[act[fin]] = True
-    return _SocpOut(lower=lower, primal=z[:, it].copy(), z=z, iterations=k_it, work=work)
+    return _SocpOut(lower=lower, primal=z[:, it].copy(), z=z, iterations=k_it, work=work,
+                    s=np.einsum("nmj,nj->nm", A, z) + b)
 
 
 # ----------------------------------------------------------------------------- the two relaxations
@@ -586,8 +594,6 @@ def exact_v(D: st.StructuralData, c: np.ndarray, cap: float, *, gap_tol: float |
     return t_out, lo_out, e_out, x_out
 
 
-_DEBUG = False
-_DEBUG_CAPS: list = []
 warm_tau = 0.05
 _RELAXATIONS = {"shared": _shared_problem, "lipschitz": _lipschitz_problem}
 
@@ -628,6 +634,97 @@ def zeta_scaled(D: st.StructuralData, eps: np.ndarray, phi: np.ndarray, x: np.nd
     ds = phi @ D.n.T
     z = dn - np.sqrt(D.mu**2 * (do * do + dt * dt) + (D.soc_mu_s * ds) ** 2)
     return np.where(D.spin_lin, np.minimum(z, dn - D.lin_mu_s * np.abs(ds)), z)
+
+
+def axis_v(D: st.StructuralData, phi: np.ndarray, S: np.ndarray, cap: float, *, gap_tol: float = 1e-9,
+           max_iter: int = 300):
+    r"""v at unit directions ``phi`` (N, 3) restricted to motions that keep the contacts ``S`` (bool (m,),
+    hard contacts) exactly on the rotation axis, :math:`\delta_i = 0` (so :math:`\zeta_i = 0`).
+
+    Such a motion is a pure rotation about an axis parallel to ``phi``: :math:`\varepsilon = Bq` (``B`` a
+    basis of the plane orthogonal to ``phi``), and for :math:`i\in S` the offset solving
+    :math:`\varepsilon + \varphi\times(R_{0i} + X_i) = 0` is :math:`x_i = -M_i^{-1}(q + B^T(\varphi\times R_{0i}))`,
+    :math:`M_i = B^T[\varphi\times o_i, \varphi\times t_i]` (``det = phi.n_i``): affine in ``q``.  What is
+    left is an SOCP in ``(q, t, x_j)``, ``j`` not in ``S``, which has an interior where the full problem
+    has none (the degenerate directions of :mod:`_rho_s_structural`); solved by phase 1 and 2 as in
+    :func:`exact_v`.  Returns ``(t, eps, x)``: attained values (``inf`` where phase 1 found no point)."""
+    import dataclasses
+
+    N, m = len(phi), D.m
+    S = np.asarray(S, dtype=bool)
+    F = np.flatnonzero(~S)
+    Si = np.flatnonzero(S)
+    f = len(F)
+    n = 3 + 2 * f
+    B = st.tangent_basis(phi)
+    po, pt = st._cross(phi[:, None, :], D.o[None]), st._cross(phi[:, None, :], D.t[None])
+    M = np.stack([np.einsum("nkj,nmk->nmj", B, po), np.einsum("nkj,nmk->nmj", B, pt)], axis=-1)[:, Si]  # (N, s, 2, 2)
+    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
+    good = (np.abs(det) > 1e-6).all(1) if len(Si) else np.ones(N, dtype=bool)
+    M = np.where(good[:, None, None, None], M, np.eye(2))
+    G = -np.linalg.inv(M)  # x_i = G (q + B^T (phi x R0_i))
+    h = np.einsum("nsij,nsj->nsi", G, np.einsum("nkj,nsk->nsj", B, st._cross(phi[:, None, :], D.R0[Si][None])))
+    Dsub = dataclasses.replace(D, n=D.n[F], o=D.o[F], t=D.t[F], R0=D.R0[F], mu=D.mu[F], soc_mu_s=D.soc_mu_s[F],
+                               lin_mu_s=D.lin_mu_s[F], spin_lin=D.spin_lin[F], rays=None)
+
+    def rows(phase1):
+        dcoef = np.zeros((N, f, 3, n))
+        dcoef[..., 0:2] = B[:, None]
+        for k in range(f):
+            dcoef[:, k, :, 3 + 2 * k] = po[:, F[k]]
+            dcoef[:, k, :, 4 + 2 * k] = pt[:, F[k]]
+        d0 = st._cross(phi[:, None, :], D.R0[F][None])
+        scoef = np.zeros((N, f, n))
+        s0 = phi @ D.n[F].T
+        hc = np.zeros((N, f, n))
+        hc[..., 2] = 1.0 if phase1 else 0.0
+        cA, cb, lA, lb = _contact_rows(Dsub, dcoef, d0, scoef, s0, hc, np.zeros((N, f)), hc, np.zeros((N, f)))
+        xA = np.zeros((N, f + len(Si), 3, n))
+        xb = np.zeros((N, f + len(Si), 3))
+        for k in range(f):
+            xA[:, k, 1:, 3 + 2 * k:5 + 2 * k] = np.eye(2)
+        for k in range(len(Si)):
+            xA[:, f + k, 1:, 0:2] = G[:, k]
+            xb[:, f + k, 1:] = h[:, k]
+        if phase1:
+            xb[:, :, 0] = cap
+            xA[:, f:, 0, 2] = 1.0  # the axis contacts' radius T + sigma
+        else:
+            xA[:, :, 0, 2] = 1.0
+        A = np.concatenate([cA.reshape(N, -1, n), xA.reshape(N, -1, n), lA], 1)
+        b = np.concatenate([cb.reshape(N, -1), xb.reshape(N, -1), lb], 1)
+        return A, b, _Cones(soc=((0, f, 4), (4 * f, f + len(Si), 3)), lin=(7 * f + 3 * len(Si), lA.shape[1])), cb, lb
+
+    A, b, cones, cb, lb = rows(True)
+    need = np.sqrt((cb[..., 1:] ** 2).sum(-1)) - cb[..., 0]
+    need = np.concatenate([need, np.linalg.norm(h, axis=-1) - cap], axis=1)
+    if lb.shape[1]:
+        k = lb.shape[1] // 2
+        need = np.concatenate([need, np.maximum(-lb[:, :k], -lb[:, k:])], axis=1)
+    z0 = np.zeros((N, n))
+    z0[:, 2] = need.max(1) + 1.0
+    p1 = _barrier_solve(A, b, cones, 2, z0, np.full(N, 1.0 / cones.nu), np.full(N, -np.inf), np.zeros(N),
+                        np.full(N, -1e-9), max_iter=max_iter)
+    ok = good & (p1.primal < 0)
+    t_out, e_out, x_out = np.full(N, np.inf), np.zeros((N, 3)), np.zeros((N, m, 2))
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return t_out, e_out, x_out
+    A2, b2, cones2, _, _ = rows(False)
+    z = p1.z[idx].copy()
+    xf = z[:, 3:].reshape(len(idx), f, 2)
+    xs = np.einsum("nsij,nj->nsi", G[idx], z[:, 0:2]) + h[idx]
+    rad = np.concatenate([np.hypot(xf[..., 0], xf[..., 1]), np.hypot(xs[..., 0], xs[..., 1])], axis=1).max(1)
+    z[:, 2] = rad - p1.primal[idx] + 1e-12
+    p2 = _barrier_solve(A2[idx], b2[idx], cones2, 2, z, np.maximum(-p1.primal[idx], 1e-12) / cones2.nu,
+                        np.full(len(idx), gap_tol), np.full(len(idx), np.inf), np.full(len(idx), -np.inf),
+                        max_iter=max_iter)
+    q = p2.z[:, 0:2]
+    e_out[idx] = np.einsum("nkj,nj->nk", B[idx], q)
+    x_out[idx[:, None], F[None, :]] = p2.z[:, 3:].reshape(len(idx), f, 2)
+    x_out[idx[:, None], Si[None, :]] = np.einsum("nsij,nj->nsi", G[idx], q) + h[idx]
+    t_out[idx] = np.hypot(x_out[idx, :, 0], x_out[idx, :, 1]).max(1)
+    return t_out, e_out, x_out
 
 
 def _attained(D: st.StructuralData, phi: np.ndarray, cap: float, tau_min: float):
@@ -676,7 +773,8 @@ class BoundResult:
 
 def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves: int = 200_000, batch: int = 64,
             seeds: np.ndarray | None = None, relaxation: str = "shared", max_level: int = 30,
-            early_stop: bool = True, use_warm: bool = True, tighten_rounds: int = 4) -> BoundResult:
+            early_stop: bool = False, use_warm: bool = True, tighten_rounds: int = 4, axis_points: bool = True,
+            apex_tol: float = 1e-3, axis_ztol: float = 1e-12) -> BoundResult:
     """A certified bracket of min over unit ``phi`` of v(phi) below the scaled cap ``cap`` (module docstring).
 
     ``seeds`` (K, 3): extra directions whose ``v`` starts the upper bound (e.g. the structural search's
@@ -686,7 +784,7 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     lb = np.full(len(c), -np.inf)
     depth = np.zeros(len(c), dtype=int)
     U = np.inf
-    best = None  # (sol, index)
+    best = None  # (phi, eps, x) attaining U (scaled, centroid frame)
     solves = 0
     newton = 0
     floor = np.inf
@@ -695,7 +793,6 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     tau_up = lambda u: max(1e-13, 1e-3 * rtol * (u if np.isfinite(u) else cap) / D.nu)  # noqa: E731
 
     last = [None]
-    work = [0]
 
     def take_upper(phi):
         nonlocal U, best, solves, newton
@@ -708,7 +805,37 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         j = int(np.argmin(val))
         if val[j] < U:
             U = float(val[j])
-            best = (sol, j)
+            best = (sol.phi[j].copy(), sol.eps[j].copy(), sol.x[j].copy())
+
+    hard = (D.mu > 0) & (D.soc_mu_s == 0) & ~D.spin_lin
+
+    def take_axis(cc, rows):
+        """Upper bounds from motions keeping contacts exactly on the rotation axis (degenerate directions
+        where v(c) has no strictly feasible point): the hard contacts whose relaxed delta_i vanishes."""
+        nonlocal U, best, solves
+        mu = np.where(D.mu > 0, D.mu, 1.0)
+        dnorm = np.sqrt(rows[..., 0] ** 2 + (rows[..., 1] ** 2 + rows[..., 2] ** 2) / mu**2)
+        S = (dnorm < apex_tol) & hard
+        has = S.any(1)
+        if not has.any():
+            return
+        pats, inv = np.unique(S[has], axis=0, return_inverse=True)
+        sel = np.flatnonzero(has)
+        for k, pat in enumerate(pats):
+            j = sel[inv.ravel() == k]
+            t, e, x = axis_v(D, cc[j], pat, cap)
+            solves += len(j)
+            fin = np.isfinite(t)
+            if not fin.any():
+                continue
+            z = zeta_scaled(D, e[fin], cc[j][fin], x[fin])
+            ok = z.min(1) >= -axis_ztol
+            if ok.any():
+                jj = np.flatnonzero(fin)[ok]
+                b = jj[np.argmin(t[jj])]
+                if t[b] < U:
+                    U = float(t[b])
+                    best = (cc[j][b].copy(), e[b].copy(), x[b].copy())
 
     if seeds is not None and len(seeds):
         take_upper(np.asarray(seeds, dtype=float).reshape(-1, 3))
@@ -728,12 +855,14 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         if idx.size:
             out = cap_lower_bound(D, c[idx], al[idx], relaxation=relaxation,
                                   gap_tol=0.1 * rtol * (U if np.isfinite(U) else cap), stop_at=thr(),
-                                  split_below=U * (1 - rtol) if early_stop else -np.inf,
+                                  split_below=np.where(w_ok[idx] | ~axis_points, U * (1 - rtol), -np.inf)
+                                  if early_stop else -np.inf,
                                   warm=(w_e[idx], w_x[idx], w_ok[idx] & use_warm))
             solves += idx.size
             newton += out.iterations
-            work[0] += out.work
             lbs[idx] = np.maximum(lbs[idx], out.lower)
+            if axis_points:
+                take_axis(c[idx], out.s[:, : 4 * D.m].reshape(len(idx), D.m, 4))
         keep = lbs < thr()
         floor = min(floor, float(lbs[~keep].min()) if (~keep).any() else np.inf)
         return tr[keep], c[keep], al[keep], lbs[keep], dep[keep]
@@ -758,8 +887,6 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         if solves >= max_solves or depth.min() >= max_level:
             break
         batches += 1
-        if _DEBUG:
-            print(f"batch {batches}: active {len(lb)} lower {lower:.6g} U {U:.6g} solves {solves} depth {depth.min()}-{depth.max()}")
         order = np.argsort(lb, kind="stable")
         pick, rest = order[:batch], order[batch:]
         kids = split_triangles(tris[pick])
@@ -788,16 +915,10 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
                 break
             lb[o] = new
     lower = min(float(lb.min()) if len(lb) else np.inf, floor)
-    if _DEBUG:
-        print("relaxed problem-iterations", work[0])
-        o = np.argsort(lb)[:8]
-        _DEBUG_CAPS.clear()
-        _DEBUG_CAPS.extend([c[o], al[o], lb[o], depth[o]])
     L = D.L
     if best is None:
         return BoundResult(lower * L, np.inf, None, None, None, solves, max_depth, converged, batches, len(lb), newton)
-    sol, j = best
-    phi = sol.phi[j].copy()
-    eps = sol.eps[j] * L - st._cross(phi, D.c)
-    return BoundResult(min(lower, np.inf) * L, U * L, phi, eps, sol.x[j] * L, solves, max_depth, converged, batches,
+    phi, eps, x = best
+    eps = eps * L - st._cross(phi, D.c)
+    return BoundResult(min(lower, np.inf) * L, U * L, phi, eps, x * L, solves, max_depth, converged, batches,
                        len(lb), newton)

@@ -9,10 +9,9 @@
 * the seeded random planar-face grasps of tests/test_rho_s_structural.py (graspkit.testing): the bracket
   contains the value of a search 10 times denser (4000 + 240 per circle, 12 local solves), the lower end
   is never above an attained value.  Grasp 17, where the default search returns 1.598 and the dense one
-  1.3885: the bracket's upper end is attained at or below 1.38857; its minimum is reached only by
-  degenerate motions (three contacts on the rotation axis, v(phi) = 1.1024 by Clarabel at a direction
-  found here) that no strictly feasible point attains, so the bracket stays open there -- and the lower
-  end stays below that value.
+  1.3885: the minimum is a degenerate motion (a rotation about an axis through two moved hard contacts,
+  delta_i = 0) that no strictly feasible point attains; the bracket closes on it, about 0.748, and
+  Clarabel agrees at the returned direction.
 """
 
 import numpy as np
@@ -264,18 +263,34 @@ def test_random_grasp_bracket(index):
     _check_attained(g, P, res)
 
 
-def test_grasp17_open_bracket():
+def test_grasp17_degenerate_minimum():
+    # The default search returns 1.598 and the dense one 1.3885; the true minimum is a degenerate motion:
+    # a rotation about an axis through two moved hard contacts (delta_i = 0, zeta_i = 0 exactly), which no
+    # strictly feasible point attains, so both structural searches miss it.  The bracket closes on it.
     g = seeded_planar_face_grasp(17)
     P, D = _data(g)
     cap = 1.05 * 10.0 / D.L
-    res = bd.certify(D, cap, rtol=1e-2, max_solves=4000)
-    assert res.upper <= 1.38857 and st.search(D, cap).value > 1.598  # better than the default search
-    assert res.lower <= DENSE[17] <= res.upper + 1e-6
+    rtol = 5e-2
+    res = bd.certify(D, cap, rtol=rtol)
+    assert res.converged and res.upper - res.lower <= rtol * res.upper
+    assert res.upper <= 0.7593 < DENSE[17] < st.search(D, cap).value
     _check_attained(g, P, res)
-    # a degenerate consistent motion found here (three hard contacts on the rotation axis, zeta = 0):
-    # v = 1.1024 by Clarabel; the bound stays below it, the bracket does not close (no strictly
-    # feasible point attains it)
+    # Clarabel at the returned direction, from the definitions: v(phi) lies in the bracket
+    v_ref = v_clarabel_scaled(D, res.phi, cap) * D.L
+    assert res.lower <= v_ref <= res.upper + 1e-6
+    # and at a degenerate direction found on the way (two contacts on the axis): 1.1024, above the bound
     phi = np.array([0.7430682, -0.6542532, -0.1407209])
-    v_deg = v_clarabel_scaled(D, phi / np.linalg.norm(phi), cap) * D.L
-    assert v_deg == pytest.approx(1.1024, abs=2e-3)
-    assert res.lower <= v_deg and not res.converged
+    assert v_clarabel_scaled(D, phi / np.linalg.norm(phi), cap) * D.L == pytest.approx(1.1024, abs=2e-3)
+
+
+def test_axis_motion_is_attained():
+    # the motions keeping contacts on the rotation axis are consistent: zeta_i = 0 on the axis contacts
+    g = seeded_planar_face_grasp(17)
+    P, D = _data(g)
+    phi = np.array([[0.7430682, -0.6542532, -0.1407209]])
+    phi /= np.linalg.norm(phi)
+    S = np.array([False, True, False, True])
+    t, e, x = bd.axis_v(D, phi, S, 10.0 / D.L)
+    assert t[0] * D.L == pytest.approx(v_clarabel_scaled(D, phi[0], 10.0 / D.L) * D.L, abs=1e-6)
+    z = bd.zeta_scaled(D, e, phi, x)[0]
+    assert np.abs(z[S]).max() <= 1e-12 and z.min() >= -1e-12
