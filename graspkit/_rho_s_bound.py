@@ -3,16 +3,29 @@ Algorithm 2): branch and bound over spherical caps.
 
 :mod:`graspkit._rho_s_structural` writes, for a unit rotation direction :math:`\hat\varphi`, the smallest
 radius admitting a consistent motion with that rotation as a second-order-cone program ``v(phi)`` and
-searches the sphere by a sample and local refinement, which is not certified (on the seeded random grasp
-17 of :func:`graspkit.testing.seeded_planar_face_grasp` it returns 1.598 while 1.3885 exists).  Here the
-sphere is covered by the 20 spherical triangles of an icosahedron, split 4 ways (edge midpoints,
-normalised) as deep as needed; each triangle lies in its circumscribed cap ``C`` (centre ``c``, angular
-radius ``alpha < pi/2``: a cap of radius below ``pi/2`` is spherically convex and contains the vertices).
+searches the sphere by a sample and local refinement, which is not certified.  Here the sphere is covered
+by the 20 spherical triangles of an icosahedron, split 4 ways (edge midpoints, normalised) as deep as
+needed; each triangle lies in its circumscribed cap ``C`` (centre ``c``, angular radius ``alpha < pi/2``: a
+cap of radius below ``pi/2`` is spherically convex and contains the vertices).
 
-Upper bounds
+Upper bounds (attained)
     ``v(c)`` at cap centres (and at optional seed directions) by :func:`_rho_s_structural.solve_v`; a value
     is kept only when its point ``(epsilon, x)`` is re-checked to have every :math:`\zeta_i \ge 0` in
-    floating point, and the upper bound is then :math:`\max_i\|x_i\|`, attained.
+    floating point, and the upper bound is then :math:`\max_i\|x_i\|`.
+
+    Degenerate directions.  A consistent motion may keep some hard contacts exactly on the rotation axis
+    (:math:`\delta_i = 0`, the apex of the cone, :math:`\zeta_i = 0`).  Where the minimum needs that, the
+    feasible set of ``v(phi)`` has an empty interior, the barrier of :mod:`_rho_s_structural` finds no
+    strictly feasible point (phase 1 reports ``inf`` or a relaxed value) or only a larger non-degenerate
+    local solution.  This happens on the seeded random grasp 17 of
+    :func:`graspkit.testing.seeded_planar_face_grasp`: the default search returns 1.598, a 10 times
+    denser one 1.3885, and the minimum is 0.748, a rotation about an axis through moved hard contacts
+    (Clarabel agrees at the returned direction).  So, where a cap's relaxed solution (below) has hard contacts with
+    :math:`\|\delta_i\| <` ``apex_tol`` (the set ``S``), :func:`axis_v` solves v at the cap centre
+    restricted to motions with :math:`\delta_i = 0` for ``i`` in ``S`` -- a pure rotation
+    :math:`\varepsilon = Bq` about an axis parallel to ``phi``, the offsets of ``S`` affine in ``q`` -- an SOCP
+    in ``(q, t, x_j)`` that has an interior; its point is kept when every :math:`\zeta_i \ge -`
+    ``axis_ztol`` (``1e-12``; the axis contacts have :math:`\zeta_i = 0` up to rounding).
 
 Lower bounds over a cap (all in the centred, scaled frame of :mod:`_rho_s_structural`)
     Let :math:`X_i = x_{i1}o_i + x_{i2}t_i` and :math:`r_i = R_{0i} + X_i`.  Since ``zeta_i >= 0`` is invariant
@@ -84,12 +97,19 @@ Cheap first prune (closed form, valid over a cap)
 
 The search (:func:`certify`)
     Best first, in batches: the ``batch`` active caps of smallest bound are split; children inherit their
-    parent's bound (a child is a subset), are screened, get ``v`` at their centre (upper bounds) and then
-    the relaxed bound, solved only as accurately as the tolerance needs and stopped as soon as it
-    exceeds the prune threshold.  A cap is pruned once its bound is at least ``(1 - rtol/2) U`` (``U`` the
-    best upper bound; the cap ``T`` while none is known); the lower end of the bracket is the smallest bound
-    of the active and pruned caps.  It stops when ``U - lower <= rtol U`` or when ``max_solves`` SOCPs have
-    been solved (then the bracket is reported as it stands, ``converged = False``).  Nothing is random.
+    parent's bound (a child is a subset), are screened, get ``v`` at their centre (upper bounds; its point
+    also warm-starts the relaxation) and then the relaxed bound, solved to a duality gap of
+    ``0.1 rtol U`` or stopped as soon as it exceeds the prune threshold; then the axis points.  A cap is
+    pruned once its bound is at least ``(1 - rtol/2) U`` (``U`` the best upper bound; the cap ``T`` while none
+    is known); the lower end of the bracket is the smallest bound of the active and pruned caps.  It stops
+    when ``U - lower <= rtol U`` or when ``max_solves`` SOCPs have been solved; then the lowest open caps are
+    re-solved to their gap (``tighten_rounds``) and the bracket is reported as it stands,
+    ``converged = False``.  Nothing is random.
+
+    Cost.  The cap bound is first order: its loss is about ``kappa alpha`` with ``kappa`` a fraction of
+    ``v`` (0.1 on the wedge, 0.9 scaled on random grasps), so caps of radius ``~ rtol`` are needed where
+    ``v`` is within ``rtol`` of its minimum; on the wedge v is constant along a whole curve (an arc of
+    minimisers), so the number of SOCPs grows like ``1 / rtol`` (see bench/bench_rho_s_bound.py).
 
 Pure translations (``phi = 0``) are excluded as in :mod:`_rho_s_structural`: the caller has checked that the
 nominal grasp is force-closure, which on planar faces rules out a consistent pure translation at any radius.
@@ -104,7 +124,7 @@ import numpy as np
 from . import _rho_s_structural as st
 
 __all__ = ["BoundResult", "certify", "cap_lower_bound", "cap_screen", "icosahedron", "split_triangles",
-           "triangle_caps"]
+           "triangle_caps", "axis_v", "exact_v", "zeta_scaled"]
 
 
 # ----------------------------------------------------------------------------- caps
@@ -778,7 +798,13 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     """A certified bracket of min over unit ``phi`` of v(phi) below the scaled cap ``cap`` (module docstring).
 
     ``seeds`` (K, 3): extra directions whose ``v`` starts the upper bound (e.g. the structural search's
-    answer).  Stops when ``upper - lower <= rtol * upper`` or after ``max_solves`` SOCPs."""
+    answer).  Stops when ``upper - lower <= rtol * upper`` or after ``max_solves`` SOCPs (cap bounds, v at
+    centres and axis solves all count).  ``relaxation``: ``"shared"`` or ``"lipschitz"`` (module
+    docstring); ``early_stop``: stop a cap's bound once its attained relaxed value is below
+    ``(1 - rtol) U`` (it must be split anyway; faster, but such caps keep their parent's bound and give no
+    axis points -- off by default, it left grasp 17 open); ``use_warm``: start the cap bound from the
+    point of v(c); ``axis_points``, ``apex_tol``, ``axis_ztol``: the degenerate upper bounds;
+    ``tighten_rounds``: re-solves of the lowest open caps when the budget runs out."""
     tris = icosahedron()
     c, al = triangle_caps(tris)
     lb = np.full(len(c), -np.inf)
