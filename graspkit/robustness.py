@@ -810,6 +810,14 @@ class RhoSResult:
     rest : tuple of int
         Curved method: the contacts at rest (:math:`\delta_i = 0`, on the rotation axis) in the
         mode that gave ``rho_s``.
+    lower_bound : float
+        Structural method with ``certify``: a certified lower bound of :math:`\rho^s` (the branch and
+        bound of :mod:`graspkit._rho_s_bound`: every rotation direction is covered by a cap whose
+        relaxed convex problem, checked by a dual point, is at least this); the grasp tolerates every
+        placement within ``lower_bound``.  ``nan`` when not computed.
+    certified : bool
+        ``certify`` reached its relative tolerance: ``rho_s - lower_bound <= certify * rho_s``
+        (``False`` with a valid but wider bracket when the budget ran out).
     """
 
     rho_s: float
@@ -830,6 +838,8 @@ class RhoSResult:
     solves: int = 0
     note: str = ""
     rest: tuple[int, ...] = ()
+    lower_bound: float = math.nan
+    certified: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         d = {
@@ -845,6 +855,9 @@ class RhoSResult:
         }
         if self.note:
             d["note"] = self.note
+        if not math.isnan(self.lower_bound):
+            d["lower_bound"] = float(self.lower_bound)
+            d["certified"] = bool(self.certified)
         if self.motion is not None:
             d.update({
                 "motion": [float(v) for v in self.motion],
@@ -872,9 +885,12 @@ def _plain(value: Any) -> Any:
     return float(value)
 
 
-def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int) -> RhoSResult:
+def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int,
+                      certify: float | None = None, certify_budget: int = 50_000) -> RhoSResult:
     """The structural direct method on planar faces (see :mod:`graspkit._rho_s_structural`); ``note``
-    is set when the joint local solve of its best candidate did not converge."""
+    is set when the joint local solve of its best candidate did not converge.  With ``certify`` (a
+    relative tolerance) the branch and bound of :mod:`graspkit._rho_s_bound` brackets the minimum over
+    the sphere too; its attained point replaces the search's when lower."""
     from . import _rho_s_structural as st
 
     rho_U = rho_upper(P.regions)
@@ -888,17 +904,30 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     cap = 1.05 * upper / D.L
     res = st.search(D, cap, samples=sphere_samples, n_local=n_local, tau_min=tau_min)
     note = "" if res.refined else "direct: the local refinement of the best rotation did not converge"
-    if not math.isfinite(res.value) or res.value > upper:
-        return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=res.solves, note=note)
-    u = np.concatenate([res.eps, res.phi])
+    value, eps, phi, x, gap, solves = res.value, res.eps, res.phi, res.x, res.gap, res.solves
+    lower, certified = math.nan, False
+    if certify is not None:
+        from . import _rho_s_bound as bd
+
+        b = bd.certify(D, cap, rtol=certify, max_solves=certify_budget,
+                       seeds=res.phi[None] if math.isfinite(res.value) else None)
+        solves += b.solves
+        lower, certified = min(float(b.lower), upper), bool(b.converged)
+        if b.upper < value:  # the branch and bound found a lower attained point (e.g. a contact on the axis)
+            value, eps, phi, x, gap = float(b.upper), b.eps, b.phi, b.x, 0.0
+            note = ""
+    if not math.isfinite(value) or value > upper:
+        return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=solves, note=note,
+                          lower_bound=lower, certified=certified)
+    u = np.concatenate([eps, phi])
     u = u / np.linalg.norm(u)
-    x = res.x
     z = _values(P, _coefficients(P, u[None]), x[None, :, 0], x[None, :, 1])[0]
     cert = float(z.min() / P.scale)
     cands = tuple({"phi": c[0], "rho": c[1]} for c in res.candidates)
-    return RhoSResult(res.value, 1.0, "direct", upper, False, (), 1, (res.value - res.gap, res.value), rho_U,
-                      motion=u, worst_contacts=_positions(P, x), offsets=x, certificate=cert, gap=res.gap,
-                      candidates=cands, solves=res.solves, note=note)
+    lo = value - gap if math.isnan(lower) else lower
+    return RhoSResult(value, 1.0, "direct", upper, False, (), 1, (lo, value), rho_U,
+                      motion=u, worst_contacts=_positions(P, x), offsets=x, certificate=cert, gap=gap,
+                      candidates=cands, solves=solves, note=note, lower_bound=lower, certified=certified)
 
 
 def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rtol: float,
@@ -939,12 +968,13 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
 
 
 def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
-           sphere_samples: int = 300, n_local: int = 4, curved_kw: dict[str, Any] | None = None) -> RhoSResult:
+           sphere_samples: int = 300, n_local: int = 4, curved_kw: dict[str, Any] | None = None,
+           certify: float | None = None, certify_budget: int = 50_000) -> RhoSResult:
     note = ""
     if method == "direct":
         if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
-            res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local)
-            if not res.note:
+            res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local, certify, certify_budget)
+            if not res.note or not math.isnan(res.lower_bound):  # certified bracket: no need of Brent
                 return res
             # not converged: the structural value is still attained (an upper bound of rho^s); Brent's
             # value is one too when Algorithm 1 misses a consistent motion -- keep the smaller
@@ -1020,6 +1050,8 @@ def rho_s(
     zero_rtol: float = 1e-12,
     sphere_samples: int = 300,
     n_local: int = 4,
+    certify: float | None = None,
+    certify_budget: int = 50_000,
 ) -> RhoSResult:
     r"""Algorithm 2: :math:`\rho^s(\kappa)`, the supremum of the radii that keep force closure.
 
@@ -1074,6 +1106,15 @@ def rho_s(
         As :func:`zeta_star` (Algorithm 1: bisection, Brent).
     sphere_samples, n_local : int, default 300, 4
         ``"direct"``: size of the sample of rotation directions and number of local minima refined.
+    certify : float, optional
+        ``"direct"`` on planar faces: also bracket :math:`\rho^s` by a branch and bound over the
+        rotation directions (:mod:`graspkit._rho_s_bound`) to this relative tolerance (e.g. 1e-2;
+        costs about 1-10 s on the test grasps, 30x-300x the search); sets ``lower_bound`` and
+        ``certified``, and returns the branch and bound's attained point when it is lower than the
+        search's (degenerate minima, a contact on the rotation axis, that the search can miss).
+    certify_budget : int, default 50000
+        Largest number of convex problems the branch and bound may solve (then ``certified`` is
+        False and ``lower_bound`` is the valid but wider bound reached).
     zero_rtol : float, default 1e-12
         The zero test of steps 1, 2 and 4: :math:`\zeta^*(\rho)` counts as < 0 (force-closure) when it
         is below ``-zero_rtol * scale`` (``scale`` = the largest contact normal wrench).  In Example 1
@@ -1093,10 +1134,24 @@ def rho_s(
     if not math.isfinite(up):
         raise SpecError("upper: the regions are unbounded (rho_U = inf); give a finite upper end")
     tr = (1e-4 if method == "bisection" else 1e-9 * up) if tol_rho is None else check_positive(tol_rho, "tol_rho")
+    if certify is not None:
+        certify = check_positive(certify, "certify")
+        if certify >= 1.0:
+            raise SpecError(f"certify: a relative tolerance must be < 1, got {certify!r}")
+        if method != "direct":
+            raise SpecError(f"certify: needs method='direct', got method={method!r}")
+        curved = [i for i, r in enumerate(regs) if not isinstance(r, PlanarRegion)]
+        if curved:
+            raise SpecError(f"certify: a certified bracket needs every region on a planar face; contacts[{curved[0]}] "
+                            "is on a curved surface")
+        certify_budget = int(check_positive(certify_budget, "certify_budget"))
     P = _problem(grasp, regs, kappa)
     zkw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
                marginal_tol=marginal_tol)
-    res = _rho_s(P, method, up, tr, zkw, zero_rtol, int(sphere_samples), int(n_local))
+    res = _rho_s(P, method, up, tr, zkw, zero_rtol, int(sphere_samples), int(n_local), certify=certify,
+                 certify_budget=certify_budget)
+    if certify is not None and res.rho_s == 0.0 and not res.limited_by_rho_U:  # the nominal grasp is not force-closure
+        res = dataclasses.replace(res, lower_bound=0.0, certified=True)
     return dataclasses.replace(res, kappa=kappa)
 
 

@@ -16,7 +16,9 @@ echo "== graspkit regions examples/regions_lshape.yaml --fingers 2 --mu 0.4"
 .venv/bin/graspkit regions examples/regions_lshape.yaml --fingers 2 --mu 0.4
 echo "== graspkit robustness examples/wedge.yaml --rho 4    (paper 003, Algorithm 1)"
 .venv/bin/graspkit robustness examples/wedge.yaml --rho 4
-echo "== graspkit robustness examples/wedge.yaml --rho-s --upper 4    (paper 003, Algorithm 2, structural direct method)"
-.venv/bin/graspkit robustness examples/wedge.yaml --rho-s --upper 4
+echo "== graspkit robustness examples/wedge.yaml --rho-s --upper 4 --certify    (paper 003, Algorithm 2, structural direct method, certified bracket)"
+.venv/bin/graspkit robustness examples/wedge.yaml --rho-s --upper 4 --certify
 echo "== graspkit robustness examples/pipe.yaml --rho 3    (paper 003 Example 2, curved contact regions)"
 .venv/bin/graspkit robustness examples/pipe.yaml --rho 3
+echo "== graspkit robustness examples/pipe.yaml --rho-s    (paper 003 Example 2, Algorithm 2, direct method on curved regions)"
+.venv/bin/graspkit robustness examples/pipe.yaml --rho-s

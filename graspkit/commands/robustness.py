@@ -27,6 +27,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kappa", type=float, default=1.0, metavar="K", help="friction reduction rate >= 1 (default 1)")
     p.add_argument("--method", choices=("direct", "bisection", "brent"), default="direct",
                    help="Algorithm 2 method (default direct; brent: root finding on zeta*, also the fallback on curved surfaces)")
+    p.add_argument("--certify", type=float, nargs="?", const=1e-2, default=None, metavar="RTOL",
+                   help="with --rho-s on planar faces: a certified bracket of rho^s to this relative tolerance "
+                        "(default 1e-2; branch and bound, seconds)")
     p.add_argument("--upper", type=float, default=None, metavar="R", help="upper end of the rho^s search (default rho_U)")
     p.add_argument("--kappa-max", type=float, default=20.0, metavar="K", help="largest kappa of the curve (default 20)")
     p.add_argument("--points", type=int, default=40, metavar="N", help="points of the curve (default 40)")
@@ -45,6 +48,8 @@ def _run(args: argparse.Namespace) -> int:
     regs = contact_regions(gf)
     rU = rho_upper(regs)
     doc: dict[str, Any] = {"source": gf.source, "units": gf.units, "rho_U": rU}
+    if args.certify is not None and not args.rho_s:
+        raise SpecError(f"certify: only with --rho-s, got --certify {args.certify:g}")
     if args.rho is not None:
         res = rb.zeta_star(gf, args.rho, args.kappa, seed=args.seed)
         doc.update(res.to_dict())
@@ -61,7 +66,7 @@ def _run(args: argparse.Namespace) -> int:
 
             plot_regions(res, regs, gf.object).savefig(args.plot)
     elif args.rho_s:
-        res = rb.rho_s(gf, args.kappa, method=args.method, upper=args.upper, seed=args.seed)
+        res = rb.rho_s(gf, args.kappa, method=args.method, upper=args.upper, seed=args.seed, certify=args.certify)
         doc.update(res.to_dict())
         curved = any(getattr(r, "kind", "") == "surface" for r in regs)
         if res.method != "direct":
@@ -74,6 +79,9 @@ def _run(args: argparse.Namespace) -> int:
         if res.motion is not None and not res.limited_by_rho_U:
             lines.append("  u at rho^s = [" + ", ".join(f"{v:.6g}" for v in res.motion) + "]   [epsilon; phi]")
             lines += [f"  r{i + 1} = [" + ", ".join(f"{v:.4f}" for v in r) + "]" for i, r in enumerate(res.worst_contacts)]
+        if args.certify is not None:
+            lines.append(f"  certified: {res.lower_bound:.6f} <= rho^s <= {res.rho_s:.6f} {units}"
+                         + ("" if res.certified else f" (budget reached before the relative tolerance {args.certify:g})"))
         if res.limited_by_rho_U:
             lines.append(f"  limited by rho_U = {res.upper:.6g}: still force-closure there")
         if res.note:
