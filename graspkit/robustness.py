@@ -1177,6 +1177,12 @@ class RhoSCurve:
         :math:`\lim_{\kappa\to\infty}\rho^s(\kappa)`: :math:`\rho^s` of the frictionless grasp
         (computed directly; 0 when not form-closure).
     limited_by_rho_U : ndarray of bool (N,)
+    carried : ndarray of bool (N,)
+        The value is that of a smaller :math:`\kappa` of the grid, whose computed :math:`\rho^s` was
+        lower: a placement and motion consistent with friction :math:`\mu/\kappa'` stay consistent
+        with less friction (every :math:`\zeta_i` grows as :math:`\mu` falls), so
+        :math:`\rho^s` is non-increasing in :math:`\kappa` and the method's own answer at this
+        :math:`\kappa` was too high (a basin it missed).
     """
 
     kappa: np.ndarray
@@ -1186,6 +1192,7 @@ class RhoSCurve:
     limit_limited_by_rho_U: bool
     limited_by_rho_U: np.ndarray
     upper: float
+    carried: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -1196,6 +1203,7 @@ class RhoSCurve:
             "limit_limited_by_rho_U": bool(self.limit_limited_by_rho_U),
             "limited_by_rho_U": [bool(v) for v in self.limited_by_rho_U],
             "upper": float(self.upper),
+            "carried": [bool(v) for v in self.carried] if self.carried is not None else [False] * len(self.kappa),
         }
 
 
@@ -1238,23 +1246,34 @@ def rho_s_curve(
         grid = np.linspace(1.0, kmax, int(points))
     else:
         grid = np.array([_check_kappa(k) for k in kappas], dtype=float)
-    vals, lim = [], []
+    vals = np.zeros(len(grid))
+    lim = np.zeros(len(grid), dtype=bool)
+    carried = np.zeros(len(grid), dtype=bool)
     for k, kap in enumerate(grid):
         r = rho_s(grasp, float(kap), regions=regs, upper=upper, **kw)
-        vals.append(r.rho_s)
-        lim.append(r.limited_by_rho_U)
+        vals[k], lim[k] = r.rho_s, r.limited_by_rho_U
         if progress is not None:
             progress(k + 1, len(grid), float(kap), r.rho_s)
+    # rho^s is non-increasing in kappa (what is consistent with friction mu / kappa stays consistent
+    # with less): an answer above that of a smaller kappa missed a basin; carry the smaller one over
+    order = np.argsort(grid, kind="stable")
+    low, low_lim = math.inf, False
+    for k in order:
+        if vals[k] > low * (1 + 1e-9):
+            vals[k], lim[k], carried[k] = low, low_lim, True
+        elif vals[k] < low:
+            low, low_lim = vals[k], lim[k]
     fg = frictionless_grasp(grasp)
     rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), **kw)
     return RhoSCurve(
         kappa=grid,
-        rho_s=np.array(vals),
+        rho_s=vals,
         form_closure=bool(rl.rho_s > 0),
         rho_s_limit=float(rl.rho_s),
         limit_limited_by_rho_U=rl.limited_by_rho_U,
-        limited_by_rho_U=np.array(lim),
+        limited_by_rho_U=lim,
         upper=float(rl.upper),
+        carried=carried,
     )
 
 

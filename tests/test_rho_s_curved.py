@@ -256,3 +256,39 @@ def test_falls_back_to_brent_when_its_checks_fail(monkeypatch):
     monkeypatch.setattr(cv, "direct_rho_s", broken)
     res = rho_s(grasp, regions=regs, upper=up)
     assert res.method == "brent" and res.limited_by_rho_U and "Brent's method used" in res.note
+
+
+def test_curve_is_non_increasing_and_carries_lower_values(pipe):
+    # Algorithm 3 on the pipe, 8 points in [1, 13]: at kappa = 7.857 the direct method alone returns
+    # 0.3610 (all contacts slipping) although the placement it found at kappa = 6.143 (0.2901) stays
+    # consistent with less friction -- checked here independently at kappa = 7.857 -- so the curve
+    # carries 0.2901 over (rho^s is non-increasing in kappa).
+    from graspkit.robustness import rho_s_curve
+
+    grasp, regs = pipe
+    grid = np.linspace(1.0, 13.0, 8)
+    c = rho_s_curve(load_grasp_file(EXAMPLES / "pipe.yaml"), kappas=grid, upper=3.0)
+    assert np.all(np.diff(c.rho_s) <= 1e-9 * c.rho_s[:-1])
+    assert c.rho_s[0] == pytest.approx(PIPE_RHO_S, abs=1e-7) and c.rho_s[-1] == 0.0  # kappa0 = 11.3083 < 13
+    for k in np.flatnonzero(c.carried):
+        j = int(np.flatnonzero(~c.carried[:k])[-1])  # the smaller kappa it came from
+        assert c.rho_s[k] == c.rho_s[j]
+        res = rho_s(grasp, grid[j], regions=regs, upper=3.0)
+        assert res.rho_s == c.rho_s[j]
+        assert_consistent(grasp, regs, res, kappa=grid[k])  # the placement still holds at kappa_k
+    assert c.to_dict()["carried"] == [bool(v) for v in c.carried]
+
+
+def test_curve_carry_rule(monkeypatch):
+    # the carry rule alone, on made-up answers (sorted by kappa whatever the grid's order)
+    import graspkit.robustness as rb
+
+    answers = {1.0: 1.0, 2.0: 1.2, 3.0: 0.5, 4.0: 0.7}
+
+    def fake(grasp, kappa, **kw):
+        return rb.RhoSResult(answers[kappa], kappa, "direct", 3.0, False, (), 1, (0.0, 0.0), 10.0)
+
+    monkeypatch.setattr(rb, "rho_s", fake)
+    f = load_grasp_file(EXAMPLES / "wedge.yaml")
+    c = rb.rho_s_curve(f.grasp, kappas=[3.0, 1.0, 4.0, 2.0], upper=3.0)
+    assert c.rho_s.tolist() == [0.5, 1.0, 0.5, 1.0] and c.carried.tolist() == [False, False, True, True]

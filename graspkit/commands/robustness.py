@@ -104,7 +104,8 @@ def _run(args: argparse.Namespace) -> int:
                              method=args.method, seed=args.seed)
         doc.update(res.to_dict())
         lines = [f"{gf.source}: rho^s-kappa curve, {len(res.kappa)} points"]
-        lines += [f"  kappa = {k:9.4g}   rho_s = {r:.6f}" for k, r in zip(res.kappa, res.rho_s)]
+        lines += [f"  kappa = {k:9.4g}   rho_s = {r:.6f}" + ("   (carried over from a smaller kappa: rho^s does not grow with kappa)" if c else "")
+                  for k, r, c in zip(res.kappa, res.rho_s, res.carried)]
         lines.append(f"  kappa -> inf: rho_s = {res.rho_s_limit:.6f} ({'form-closure' if res.form_closure else 'not form-closure'})")
         if args.plot:
             from ..plotting.robustness import plot_rho_kappa
