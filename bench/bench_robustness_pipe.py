@@ -9,8 +9,8 @@ Everything is measured in this one process; ratios are against baselines run her
 Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
 60 ms target (the paper took 1.52 s); the spread of zeta*(3) over 20 seeds; with --bisection, the
 paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2; the paper took 24.81 s) and the direct method
-(graspkit._rho_s_curved: no bisection, no run of Algorithm 1; best of --repeat), their times, the
-ratio bisection/direct (the issue's target: >= 10, and direct <= 300 ms) and the values; with --brent
+(graspkit._rho_s_curved: no bisection; by default checked by one run of Algorithm 1 at 0.999 rho^s,
+and without that check; best of --repeat), their times, the ratio bisection/direct (the issue's target: >= 10, and direct <= 300 ms) and the values; with --brent
 also Brent's method on zeta*(rho) (method="brent").
 
 Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection] [--brent]
@@ -66,6 +66,9 @@ def main() -> None:
         print(f"direct      rho^s = {d.rho_s:.10f}  ({d.method}; contacts at rest {list(d.rest)}; "
               f"{d.solves} local solves)  {td * 1e3:.0f} ms (best of {args.repeat})   "
               f"bisection/direct {tb / td:.0f}   to the 300 ms target {td / 0.300:.2f}")
+        d0, td0 = timed(lambda: rho_s(pipe, method="direct", upper=3.0, check=False), args.repeat)
+        print(f"direct, no Algorithm 1 check: rho^s = {d0.rho_s:.10f}  {td0 * 1e3:.0f} ms   bisection/direct {tb / td0:.0f}   "
+              f"to the 300 ms target {td0 / 0.300:.2f}")
         print(f"            direct - bisection midpoint = {d.rho_s - b.rho_s:+.2e} (bisection tolerance 1e-4); "
               f"attained: min zeta_i / scale = {d.certificate:.1e}")
     if args.brent:

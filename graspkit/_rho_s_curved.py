@@ -615,7 +615,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                  release_rounds: int = 3, improve_rtol: float = 1e-10, zeta_rtol: float = 1e-13,
                  smooth: tuple = (1e-5, 1e-8), exact_iters: int = 15, stage_ftol: float = 1e-12, distinct: float = 0.05,
                  basin_tol: float = 1e-3,
-                 release_single: bool = False, sphere_local: int = 1) -> CurvedRhoS:
+                 release_single: bool = False, sphere_local: int = 1, starts=None) -> CurvedRhoS:
     r""":math:`\rho^s` by the screening and the local solves of the module docstring.
 
     Parameters
@@ -659,6 +659,9 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         iterations of the final exact solve.
     zeta_rtol : float
         The attained check: every :math:`\zeta_i \ge -` ``zeta_rtol * scale``.
+    starts : array (K, 6), optional
+        Extra motions ``[epsilon; phi]`` in the grasp frame (e.g. consistent motions that Algorithm 1
+        found below the screened optimum), each solved locally in the mode with no contact at rest.
     """
     m = len(regions)
     code = np.asarray(code)
@@ -804,6 +807,11 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                 sign = 1.0 if float(u[3:] @ (rk - rj)) >= 0 else -1.0
             run(new, sign, u, q, "rest", val / L)
 
+    if starts is not None:  # to the centred unit frame (the inverse of _to_original), solved first
+        for uo in np.atleast_2d(np.asarray(starts, float)):
+            u0 = np.concatenate([(uo[:3] + np.cross(uo[3:], c)) / L, uo[3:]])
+            u0 = u0 / np.linalg.norm(u0)
+            chosen.insert(0, (float(screened(u0[None])[0]), u0, (), 1.0))
     for cd in chosen:
         D, u0, rest, sign = cd[:4]
         q0 = start_offsets(u0, rest, cd[4] if len(cd) > 4 else None)

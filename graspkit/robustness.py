@@ -778,7 +778,7 @@ class RhoSResult:
         Brent: ``rho_s -+ tol_rho``; structural: ``(rho_s - gap, rho_s)``, the interval holding
         :math:`v(\hat\varphi)` at the returned direction (the upper end is attained by ``motion``
         and ``worst_contacts``); direct with curved regions: ``(rho_s, rho_s)``, attained (no lower
-        bound is certified).
+        bound is certified; Algorithm 1 finds the grasp force-closure at 0.999 ``rho_s``).
     motion : ndarray (6,) or None
         Direct methods: a unit consistent motion ``[epsilon; phi]`` (frame of the grasp) at
         :math:`\rho^s`: :math:`\zeta_i(u, r_i^*) \ge 0` for every contact.
@@ -930,8 +930,14 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
                       candidates=cands, solves=solves, note=note, lower_bound=lower, certified=certified)
 
 
+#: Curved direct rho^s: Algorithm 1 checks the answer at (1 - _CURVED_CHECK) times it (a consistent motion
+#: there starts a new local solve; at most _CURVED_CHECK_ROUNDS rounds, then Brent's method).
+_CURVED_CHECK = 1e-3
+_CURVED_CHECK_ROUNDS = 3
+
+
 def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rtol: float,
-                         curved_kw: dict[str, Any]) -> RhoSResult:
+                         curved_kw: dict[str, Any], check: bool = True) -> RhoSResult:
     """The direct method with curved regions (see :mod:`graspkit._rho_s_curved`).  ``note`` is set
     when its own checks fail (no attained candidate, or no consistent motion found below ``upper``
     while Algorithm 1 finds the grasp not force-closure there); the caller then runs Brent's method."""
@@ -957,19 +963,45 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
         return RhoSResult(math.nan, 1.0, "direct", upper, False, (), 2, (math.nan, math.nan), rho_U,
                           candidates=cands, solves=len(cands),
                           note="direct: no consistent motion found below upper, but Algorithm 1 finds one at upper")
+    # the check against Algorithm 1: a consistent motion it finds at (1 - _CURVED_CHECK) x the value means
+    # the screening missed a lower basin (on the pipe at kappa = 7.857: 0.3610 returned, 0.1949 exists);
+    # its motion starts a new local solve, up to _CURVED_CHECK_ROUNDS times, then Brent's method below
+    evals = 1
+    for _ in range(_CURVED_CHECK_ROUNDS if check else 0):
+        try:
+            z = _zeta(P, (1.0 - _CURVED_CHECK) * res.value, **zkw)
+        except SpecError:  # a radius the curved inner maximisation refuses (wrapping round a tube): no check
+            break
+        evals += 1
+        if z.zeta_star < -zero_rtol * P.scale:
+            break
+        again = cv.direct_rho_s(P.regions, P.code, P.mu, P.mu_s, upper, scale=P.scale, zeta_rtol=zero_rtol,
+                                starts=z.motion[None], **curved_kw)
+        cands += tuple(dict(c, check=True) for c in again.candidates)
+        if again.motion is None or again.value >= res.value:
+            return RhoSResult(math.nan, 1.0, "direct", upper, False, (), evals, (math.nan, math.nan), rho_U,
+                              candidates=cands, solves=len(cands),
+                              note=f"direct: Algorithm 1 finds a consistent motion at {(1 - _CURVED_CHECK) * res.value:.8g} "
+                                   f"below the value {res.value:.8g} and the local solve from it did not improve")
+        res = again
+    else:
+        if check:
+            return RhoSResult(math.nan, 1.0, "direct", upper, False, (), evals, (math.nan, math.nan), rho_U,
+                              candidates=cands, solves=len(cands),
+                              note="direct: Algorithm 1 still finds consistent motions below the value")
     offsets = res.params.copy()
     for i in P.curved:
         offsets[i] = res.params[i] - P.surface_regions[i].params0
     note = "" if res.released else ("direct: the polish of the best still lowered the value in its last round "
                                     "(attained, possibly not a local minimum)")
-    return RhoSResult(res.value, 1.0, "direct", upper, False, (), 1, (res.value, res.value), rho_U, motion=res.motion,
-                      worst_contacts=res.positions, offsets=offsets, certificate=float(res.zeta.min() / P.scale),
-                      candidates=cands, solves=len(cands), note=note, rest=res.rest)
+    return RhoSResult(res.value, 1.0, "direct", upper, False, (), evals, (res.value, res.value), rho_U, motion=res.motion, worst_contacts=res.positions, offsets=offsets,
+                      certificate=float(res.zeta.min() / P.scale), candidates=cands, solves=len(cands), note=note,
+                      rest=res.rest)
 
 
 def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
            sphere_samples: int = 300, n_local: int = 4, curved_kw: dict[str, Any] | None = None,
-           certify: float | None = None, certify_budget: int = 50_000) -> RhoSResult:
+           certify: float | None = None, certify_budget: int = 50_000, check: bool = True) -> RhoSResult:
     note = ""
     if method == "direct":
         if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
@@ -984,7 +1016,7 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
                                            "(Algorithm 1 missed the consistent motion returned here)")
             return dataclasses.replace(b, note=res.note + "; Brent's method used")
         else:
-            res = _rho_s_curved_direct(P, upper, zkw, zero_rtol, curved_kw or {})
+            res = _rho_s_curved_direct(P, upper, zkw, zero_rtol, curved_kw or {}, check)
             if not res.note or res.motion is not None:  # attained: an upper bound of rho^s, the best found
                 return res
             b = _rho_s(P, "brent", upper, tol_rho, zkw, zero_rtol)
@@ -1052,6 +1084,7 @@ def rho_s(
     n_local: int = 4,
     certify: float | None = None,
     certify_budget: int = 50_000,
+    check: bool = True,
 ) -> RhoSResult:
     r"""Algorithm 2: :math:`\rho^s(\kappa)`, the supremum of the radii that keep force closure.
 
@@ -1112,6 +1145,12 @@ def rho_s(
         costs about 1-10 s on the test grasps, 30x-300x the search); sets ``lower_bound`` and
         ``certified``, and returns the branch and bound's attained point when it is lower than the
         search's (degenerate minima, a contact on the rotation axis, that the search can miss).
+    check : bool, default True
+        ``"direct"`` with curved regions: run Algorithm 1 at :math:`0.999\rho^s`; when it finds a
+        consistent motion there (the screening missed a lower basin: on the pipe at
+        :math:`\kappa = 7.857` the screening's 0.3610 against 0.1949), a local solve starts from it
+        (up to 3 rounds, then Brent's method).  It costs one run of Algorithm 1 near
+        :math:`\rho^s` (about 1-2 s on the pipe, ~10x the direct method itself); ``False`` skips it.
     certify_budget : int, default 50000
         Largest number of convex problems the branch and bound may solve (then ``certified`` is
         False and ``lower_bound`` is the valid but wider bound reached).
@@ -1149,7 +1188,7 @@ def rho_s(
     zkw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
                marginal_tol=marginal_tol)
     res = _rho_s(P, method, up, tr, zkw, zero_rtol, int(sphere_samples), int(n_local), certify=certify,
-                 certify_budget=certify_budget)
+                 certify_budget=certify_budget, check=bool(check))
     if certify is not None and res.rho_s == 0.0 and not res.limited_by_rho_U:  # the nominal grasp is not force-closure
         res = dataclasses.replace(res, lower_bound=0.0, certified=True)
     return dataclasses.replace(res, kappa=kappa)

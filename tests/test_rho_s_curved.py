@@ -259,10 +259,10 @@ def test_falls_back_to_brent_when_its_checks_fail(monkeypatch):
 
 
 def test_curve_is_non_increasing_and_carries_lower_values(pipe):
-    # Algorithm 3 on the pipe, 8 points in [1, 13]: at kappa = 7.857 the direct method alone returns
-    # 0.3610 (all contacts slipping) although the placement it found at kappa = 6.143 (0.2901) stays
-    # consistent with less friction -- checked here independently at kappa = 7.857 -- so the curve
-    # carries 0.2901 over (rho^s is non-increasing in kappa).
+    # Algorithm 3 on the pipe, 8 points in [1, 13]: non-increasing; a point carried over from a smaller
+    # kappa (rho^s is non-increasing in kappa) is attained there by a placement that is checked here,
+    # independently, to stay consistent with the larger kappa.  (Before the check by Algorithm 1, the
+    # direct method returned 0.3610 at kappa = 7.857, above the 0.2901 found at 6.143: carried.)
     from graspkit.robustness import rho_s_curve
 
     grasp, regs = pipe
@@ -292,3 +292,18 @@ def test_curve_carry_rule(monkeypatch):
     f = load_grasp_file(EXAMPLES / "wedge.yaml")
     c = rb.rho_s_curve(f.grasp, kappas=[3.0, 1.0, 4.0, 2.0], upper=3.0)
     assert c.rho_s.tolist() == [0.5, 1.0, 0.5, 1.0] and c.carried.tolist() == [False, False, True, True]
+
+
+def test_check_by_algorithm1_finds_the_missed_basin(pipe):
+    # kappa = 7.857, upper = rho_U = 10 (the screening grid spans (0, upper]): the screening's best basin gives 0.3610 (check=False); Algorithm 1 at 0.999 x 0.3610
+    # finds a consistent motion (zeta* = +1.7e-2), whose local solve reaches 0.1949298 -- Brent's method
+    # on zeta* (run once: 0.1949298107) agrees; the answer is attained
+    grasp, regs = pipe
+    kappa = 7.857142857142857
+    d = rho_s(grasp, kappa, regions=regs, upper=10.0)
+    assert d.method == "direct" and not d.note and d.evaluations >= 3
+    assert d.rho_s == pytest.approx(0.1949298107, abs=2e-7)
+    assert_consistent(grasp, regs, d, kappa)
+    d0 = rho_s(grasp, kappa, regions=regs, upper=10.0, check=False)
+    assert d0.evaluations == 1 and d0.rho_s > d.rho_s + 0.1
+    assert zeta_star(grasp, 0.999 * d.rho_s, kappa, regions=regs).zeta_star < 0  # the check passes at the end
