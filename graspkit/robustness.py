@@ -73,8 +73,10 @@ the worst-case ``offsets`` are surface-parameter offsets (see :class:`Robustness
 limit: on the pipe of paper 003 the optimum near :math:`\rho^s` (:math:`|\zeta^*| \lesssim 10^{-3}`)
 has two contacts almost at rest (one at the apex of its cone), in a basin so narrow that one run of
 Algorithm 1 from the sphere sample misses it for :math:`\rho \in [1.8875, 1.8926]` (it returns a
-local maximum up to 4.8e-4 lower, and the wrong verdict just above :math:`\rho^s = 1.88795`).
-Algorithms 2-3 reach it by the continuation above (and reproduce Table 2); :func:`zeta_star` reruns
+local maximum up to 4.8e-4 lower, and the wrong verdict just above :math:`\rho^s = 1.8879486`).
+The direct :func:`rho_s` does not rest on it (it only checks its answer by one run at
+:math:`0.999\rho^s`); the bisection and Brent's method reach it by the continuation above (and
+reproduce Table 2); :func:`zeta_star` reruns
 after a short continuation from :math:`1.005\rho .. 1.04\rho` when :math:`|\zeta^*| \le 10^{-4}`
 times the scale (values there are then within about 2e-6 of the maximum, not to rounding: the
 Newton step does not converge at that nearly degenerate optimum).
