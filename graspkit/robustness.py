@@ -27,20 +27,35 @@ For a fixed motion ``u`` the contacts decouple:
 
 :math:`a = (-\varphi^T t, \varphi^T o)`, :math:`J` the rotation by +90 degrees, so
 :math:`\zeta_i = a_0 + a^Tx - F(\|b + \varphi_n Jx\|)` is concave in ``x`` (``F`` convex: 0, :math:`\mu q`,
-:math:`\sqrt{\mu^2q^2+\mu_s^2\varphi_n^2}`, :math:`\max(\mu q, \mu_s|\varphi_n|)`).  Its maximum over the
-disc is either the unconstrained maximiser (closed form) or on the circle (a 1-D search: a dense
-grid, then golden section).  The outer problem over the unit sphere has local maxima; it is solved by
-a dense deterministic sample of the sphere (plus ``random_starts`` seeded samples, the fixed-contact
-optimum at the nominal positions and, on planar faces, the consistent motion of the structural
-:math:`\rho^s` search, :func:`_structural_seed`), then an ascent from the best distinct candidates that alternates
-(a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
+:math:`\sqrt{\mu^2q^2+\mu_s^2\varphi_n^2}`, :math:`\max(\mu q, \mu_s|\varphi_n|)`), and the six
+coefficients are linear in ``u`` (:mod:`graspkit._alg1_planar`).  Its maximum over the disc is the
+best of: the circle's local maximum near the best point of an angle grid (a safeguarded Newton
+iteration in the angle, analytic derivatives), the kinks of ``F`` on the circle (closed form), the
+maximiser of the linear part, the centre, and the closed-form unconstrained maximiser.  The outer
+problem over the unit sphere has local maxima; it is solved by a dense deterministic sample of the
+sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions and,
+on planar faces, the consistent motion of the structural :math:`\rho^s` search,
+:func:`_structural_seed`), screened with a coarser angle grid, then a local method from the
+``n_polish`` best distinct candidates.  On planar faces (``rho > 0``) that is a sequential quadratic
+programme on :math:`\max t` s.t. :math:`g_i(u)\ge t`, :math:`\|u\|=1`
+(:func:`graspkit._alg1_planar.sqp`, all candidates at once): exact gradients of :math:`g_i` by the
+envelope theorem, exact Hessians by the implicit function theorem in the maximiser's chart, the
+subproblem solved in its dual (a quadratic over the simplex of multipliers), steps accepted on the
+exact :math:`\min_i g_i`; it converges quadratically at a smooth optimum (``method =
+"sample+sqp"``).  A candidate that is clearly beaten (it cannot catch up with a converged one in the
+iterations left) is dropped; one whose iteration does not converge -- a non-smooth optimum, e.g. a
+hard contact whose apex is on its region's boundary -- is polished instead, from its screening point,
+by the alternating ascent below (``method = "sample+sqp+alternating-ascent"``).  The ascent (the only
+local method at ``rho = 0`` and on curved regions) alternates (a) the worst-case positions
+:math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
-:math:`\min_i g_i`, and its fixed points are KKT points of eq. (40).  On planar faces the screening of
-the sample searches each circle more coarsely (it only ranks the candidates; the ascent recomputes the
-exact inner maxima), the fixed-contact solves after the first of an ascent start at a small barrier
-weight (they start near the last optimum), and the seeds that do not depend on :math:`\rho` are kept
-for later calls on the same grasp data (a bounded cache): the answers are those of the full
-computation (``tests/test_robustness_speedpath.py``).
+:math:`\min_i g_i`, and its fixed points are KKT points of eq. (40); when it slows down, a Newton step
+on the joint first-order conditions (:func:`graspkit._curved_margins.kkt_newton`) takes over.  The
+fixed-contact solves after the first of an ascent start at a small barrier weight (they start near the
+last optimum), and the seeds that do not depend on :math:`\rho` are kept for later calls on the same
+grasp data (a bounded cache).  ``tests/test_robustness_speedpath.py`` compares the default with a
+dense run, and ``tests/test_alg1_planar.py`` checks the inner maxima and their derivatives against
+brute force and finite differences.
 
 Curved regions (cylinder, torus section).  The normal turns with ``r`` and :math:`\zeta_i` is not
 concave in ``r``: :func:`graspkit._curved_margins.curved_margins` maximises it over the region
@@ -93,6 +108,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
 from ._curved_margins import curved_margins, kkt_newton, make_patch
 from ._checks import check_positive
@@ -144,6 +160,8 @@ class _Problem:
     # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum) and, on planar
     # faces, ("structural", cap) (see _structural_seed)
     seeds: dict = dataclasses.field(default_factory=dict, repr=False)
+    # planar faces: the constant data of graspkit._alg1_planar (the coefficient rows of every contact)
+    faces: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @property
     def curved(self) -> tuple[int, ...]:
@@ -233,93 +251,49 @@ def _values(P: _Problem, C, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
     return dn - F
 
 
-def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iters: int = 42, accurate: bool = True):
+def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, newton_iters: int = 16, accurate: bool = True):
     """g_i(u) = max over R_i of zeta_i(u, r), all contacts: ((N, m), (N, m, 2)).
 
     The second array holds, for a planar contact, the in-plane offset x of the maximiser
     r = r0 + x1 o + x2 t; for a curved contact, the offset of its surface parameters from the
     nominal ones (see :func:`_curved_margins`).  ``accurate=False`` screens curved regions on their
     grid only (a lower bound of g_i; planar faces are always exact)."""
-    G, X = _planar_margins(P, u, rho, grid, golden_iters)
-    if rho > 0.0:
-        for i in P.curved:
-            g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=accurate)
-            G[:, i] = g
-            X[:, i] = p - P.surface_regions[i].params0
+    curved = P.curved if rho > 0.0 else ()
+    if not curved:
+        return _planar_margins(P, u, rho, grid, newton_iters)
+    u = np.asarray(u, dtype=float)
+    m = len(P.r0)
+    G, X = np.empty((len(u), m)), np.empty((len(u), m, 2))
+    planar = tuple(i for i in range(m) if i not in curved)
+    if planar:
+        G[:, list(planar)], X[:, list(planar)] = _faces.margins(_face_data(P, planar), u, rho, grid, newton_iters)
+    for i in curved:
+        g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=accurate)
+        G[:, i] = g
+        X[:, i] = p - P.surface_regions[i].params0
     return G, X
 
 
-def _planar_margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, golden_iters: int = 42):
+def _face_data(P: _Problem, which: tuple[int, ...] | None = None) -> "_faces.FaceData":
+    """The planar-face data of :mod:`graspkit._alg1_planar` for the contacts ``which`` of ``P`` (default
+    all), computed once per problem."""
+    D = P.faces.get(which)
+    if D is None:
+        k = slice(None) if which is None else list(which)
+        D = P.faces[which] = _faces.face_data(P.r0[k], P.n[k], P.o[k], P.t[k], P.code[k], P.mu[k], P.mu_s[k])
+    return D
+
+
+def _planar_margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, newton_iters: int = 16):
     """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x), all contacts: ((N, m), (N, m, 2)).
 
-    Candidates: the circle (grid, then golden section about the best grid point), the maximiser of
-    the linear part on the circle (exact for frictionless contacts), the centre, and the closed-form
-    unconstrained maximiser of the friction models when it lies in the disc; the best is returned.
+    Candidates (:func:`graspkit._alg1_planar.margins`): the circle (a grid of ``grid`` angles, then a
+    safeguarded Newton iteration in the angle from the best one, at most ``newton_iters`` steps), the
+    maximiser of the linear part on the circle (exact for frictionless contacts), the centre, and the
+    closed-form unconstrained maximiser of the friction models when it lies in the disc; the best is
+    returned.
     """
-    C = _coefficients(P, u)
-    N, m = C[0].shape
-    if rho == 0.0:
-        z = np.zeros((N, m))
-        return _values(P, C, z, z), np.zeros((N, m, 2))
-    th = np.linspace(0.0, 2 * np.pi, grid, endpoint=False)
-    V = _values(P, C, np.broadcast_to(rho * np.cos(th), (N, m, grid)), np.broadcast_to(rho * np.sin(th), (N, m, grid)))
-    k = np.argmax(V, axis=2)
-    h = 2 * np.pi / grid
-    lo, hi = th[k] - h, th[k] + h
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-
-    def circ(t: np.ndarray) -> np.ndarray:
-        return _values(P, C, rho * np.cos(t), rho * np.sin(t))
-
-    c, e = hi - g * (hi - lo), lo + g * (hi - lo)
-    fc, fe = circ(c), circ(e)
-    for _ in range(golden_iters):
-        left = fc >= fe  # the maximum is in [lo, e]
-        hi = np.where(left, e, hi)
-        lo = np.where(left, lo, c)
-        keep = np.where(left, c, e)
-        fkeep = np.where(left, fc, fe)
-        newpt = np.where(left, hi - g * (hi - lo), lo + g * (hi - lo))
-        fnew = circ(newpt)
-        c = np.where(left, newpt, keep)
-        fc = np.where(left, fnew, fkeep)
-        e = np.where(left, keep, newpt)
-        fe = np.where(left, fkeep, fnew)
-    tb = 0.5 * (lo + hi)
-    X1 = [rho * np.cos(tb)]
-    X2 = [rho * np.sin(tb)]
-    a0, a1, a2, b1, b2, s = C
-    na = np.hypot(a1, a2)
-    pos = na > 0
-    X1.append(np.where(pos, rho * a1 / np.where(pos, na, 1.0), 0.0))
-    X2.append(np.where(pos, rho * a2 / np.where(pos, na, 1.0), 0.0))
-    X1.append(np.zeros((N, m)))
-    X2.append(np.zeros((N, m)))
-    # unconstrained maximiser: y = b + s J x, maximise L.y - F(|y|) with L = J a / s
-    ok = (np.abs(s) > 1e-300) & (P.code != 0)
-    ss = np.where(ok, s, 1.0)
-    L1, L2 = -a2 / ss, a1 / ss
-    nL = np.hypot(L1, L2)
-    mu, ms = P.mu, P.mu_s
-    below = nL < mu
-    safe_mu = np.where(mu > 0, mu, 1.0)
-    tq_soft = ms * np.abs(s) * nL / (safe_mu * np.sqrt(np.maximum(safe_mu**2 - nL**2, 1e-300)))
-    tq = np.where(P.code == 2, tq_soft, 0.0)
-    tq = np.where(P.code == 3, ms * np.abs(s) / safe_mu, tq)
-    tq = np.where(below, tq, 0.0)
-    nLs = np.where(nL > 0, nL, 1.0)
-    y1, y2 = tq * L1 / nLs, tq * L2 / nLs
-    v1, v2 = y1 - b1, y2 - b2
-    xs1, xs2 = v2 / ss, -v1 / ss  # x = J^T (y - b) / s
-    inside = ok & below & (np.hypot(xs1, xs2) <= rho)
-    X1.append(np.where(inside, xs1, 0.0))
-    X2.append(np.where(inside, xs2, 0.0))
-    X1a, X2a = np.stack(X1, axis=-1), np.stack(X2, axis=-1)
-    Vc = _values(P, C, X1a, X2a)
-    j = np.argmax(Vc, axis=-1)[..., None]
-    best = np.take_along_axis(Vc, j, axis=-1)[..., 0]
-    x = np.stack([np.take_along_axis(X1a, j, axis=-1)[..., 0], np.take_along_axis(X2a, j, axis=-1)[..., 0]], axis=-1)
-    return best, x
+    return _faces.margins(_face_data(P), np.asarray(u, dtype=float), rho, grid, newton_iters)
 
 
 def _positions(P: _Problem, x: np.ndarray) -> np.ndarray:
@@ -362,10 +336,10 @@ _LADDER = (1.04, 1.02, 1.01, 1.005)
 #: Planar faces: the fixed-contact barrier solves after the first of an ascent start from a point near
 #: the previous optimum, so their barrier weight starts at this (relative) value instead of 1e-2.
 _WARM_TAU0 = 1e-6
-#: Planar faces: the screening of the sphere sample only ranks the candidates (the ascent recomputes
-#: the exact inner maxima), so it searches the circle on a coarser grid with fewer golden-section steps.
+#: Planar faces: the screening of the sphere sample only ranks the candidates (the local solver
+#: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
 _SCREEN_GRID = 24
-_SCREEN_GOLDEN = 16
+_SCREEN_NEWTON = 8
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
@@ -595,8 +569,8 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     return hit
 
 
-#: Planar faces: the rho-independent seeds of Algorithm 1 (P.seeds: the nominal fixed-contact optimum and
-#: the structural motion, both deterministic functions of the problem data) of the most recent problems,
+#: The rho-independent seeds of Algorithm 1 (P.seeds: the nominal fixed-contact optimum and, on planar
+#: faces, the structural motion, both deterministic functions of the problem data) of the most recent problems,
 #: so that repeated calls of zeta_star on one grasp (other radii, a zeta*-rho curve) compute them once.
 _SEED_CACHE: "OrderedDict[bytes, dict]" = OrderedDict()
 _SEED_CACHE_SIZE = 64
@@ -617,10 +591,10 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
     key = None
-    if not P.curved:  # planar faces: the rho-independent seeds are shared by calls on the same data
-        key = _seed_key(P)
-        for k, v in _SEED_CACHE.get(key, {}).items():
-            P.seeds.setdefault(k, v)
+    # the rho-independent seeds are shared by calls on the same data
+    key = _seed_key(P)
+    for k, v in _SEED_CACHE.get(key, {}).items():
+        P.seeds.setdefault(k, v)
     if "nominal" not in P.seeds:
         P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0).motion[None]  # P.grasp is already reduced
     pool.append(P.seeds["nominal"])
@@ -637,7 +611,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:
         G, _ = _margins(P, U, rho, accurate=False)
     else:  # planar faces: the screen only ranks the candidates, a coarser circle search suffices
-        G, _ = _planar_margins(P, U, rho, grid=_SCREEN_GRID, golden_iters=_SCREEN_GOLDEN)
+        G, _ = _planar_margins(P, U, rho, grid=_SCREEN_GRID, newton_iters=_SCREEN_NEWTON)
     h = G.min(axis=1)
     order = np.argsort(-h)
     chosen: list[int] = []
@@ -649,8 +623,26 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     best = None
     ends: list[np.ndarray] = []
     starts = [U[k] for k in chosen]
+    method = "sample+alternating-ascent"
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
+    elif rho > 0.0 and starts:
+        # planar faces: every start polished at once by the SQP on the exact inner maxima; the starts
+        # where it does not converge (a non-smooth optimum) are handed to the alternating ascent
+        sq = _faces.sqp(_face_data(P), np.array(starts), rho, P.scale)
+        method = "sample+sqp"
+        firsts = starts
+        starts = []
+        for k in range(len(sq.value)):
+            if sq.converged[k]:
+                cand = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
+                ends.append(sq.u[k])
+                if best is None or cand[1] > best[1]:
+                    best = cand
+            elif not sq.abandoned[k]:
+                starts.append(firsts[k])
+        if starts:
+            method = "sample+sqp+alternating-ascent"
     for u0 in starts:
         u, val, g, x = _ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends)
         ends.append(u)
@@ -675,6 +667,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         kappa=1.0,
         rho_U=rho_upper(P.regions),
         tolerance=tol,
+        method=method,
     )
 
 

@@ -1,0 +1,599 @@
+r"""Algorithm 1 of paper 003 (eq. 40) on planar faces: exact inner maxima, their derivatives, a local SQP.
+
+Structure (see :mod:`graspkit.robustness`, "Method").  On a planar face, with
+:math:`r = r_0 + x_1 o + x_2 t` and :math:`\delta = \varepsilon + \varphi\times r` (eq. 12),
+
+.. math:: \zeta_i(u, x) = a_0 + a^T x - F\bigl(\|b + s J x\|, s\bigr),
+
+where the six coefficients :math:`a_0 = n^T\delta_0`, :math:`a = (-t^T\varphi, o^T\varphi)`,
+:math:`b = (o^T\delta_0, t^T\delta_0)`, :math:`s = n^T\varphi` (:math:`\delta_0 = \varepsilon +
+\varphi\times r_0`) are *linear* in :math:`u = [\varepsilon;\varphi]`: one matrix product gives them for
+many motions (:func:`coefficients`).  Every model is :math:`F = \sqrt{\max(\alpha q^2 + \beta,\ \gamma)}`
+with :math:`q = \|b + sJx\|`: frictionless :math:`\alpha=\beta=\gamma=0`; hard :math:`\alpha = \mu^2`;
+soft elliptic (SFCe) :math:`\alpha=\mu^2`, :math:`\beta = \mu_s^2 s^2`; soft linear (SFCl)
+:math:`\alpha=\mu^2`, :math:`\gamma = \mu_s^2 s^2` (:math:`\max(\mu q, \mu_s|s|)`).
+
+Inner maximum :math:`g_i(u) = \max_{\|x\|\le\rho}\zeta_i` (:func:`margins`): the best of the circle's
+local maximum near the best point of an equally spaced grid, found by a safeguarded Newton iteration
+in the angle (analytic first and second derivatives: on the circle :math:`q^2 = P_0 + P_c\cos\theta +
+P_s\sin\theta` is a sinusoid; bisection of the bracket when a Newton step leaves it, so a kink of
+``F`` is found too), the maximiser of the linear part on the circle (exact for a frictionless contact),
+the centre, and the closed-form unconstrained maximiser (the apex of a hard contact's cone, where
+the tangential movement vanishes, or the soft contacts' stationary point) when it lies in the disc.
+
+Derivatives (:func:`margin_derivatives`): :math:`\nabla_u g_i = \nabla_u\zeta_i(u, x^*)` (envelope
+theorem) and :math:`\nabla^2_u g_i = \zeta_{uu} - \zeta_{uy}\zeta_{yy}^{-1}\zeta_{yu}` (implicit function
+theorem) in the chart ``y`` of the maximiser: the angle on the circle, ``x`` inside; a hard contact at
+its apex inside the disc has the closed form :math:`g_i = a_0 + (a_2 b_1 - a_1 b_2)/s`.  Points where
+:math:`g_i` is not twice differentiable (a hard contact's apex on the circle, the kink of SFCl, a
+degenerate chart) are flagged.
+
+Outer problem (:func:`sqp`): :math:`\max t` s.t. :math:`g_i(u)\ge t`, :math:`\|u\| = 1`, by sequential
+quadratic programming on the sphere: the quadratic model of each :math:`g_i` in tangent coordinates
+(retraction :math:`u\leftarrow (u + Qd)/\|u + Qd\|`), the Lagrangian Hessian of the last multipliers
+(shifted to be negative definite, plus a Levenberg term adapted like a trust region), and the
+subproblem solved exactly in its dual (a quadratic over the simplex of the multipliers of the
+lowest margins, by enumeration of its supports).  Steps are accepted on the exact
+:math:`\min_i g_i`; the iteration stops when the subproblem predicts no further gain.
+
+References
+----------
+Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (12), (14), (40), Algorithm 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["FaceData", "face_data", "coefficients", "values", "margins", "margin_derivatives", "sqp", "SQPResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class FaceData:
+    """Constant data of the planar contacts of one problem.
+
+    Attributes
+    ----------
+    rows : ndarray (6, m, 6)
+        ``rows[k, i]`` is the gradient in ``u`` of coefficient ``k`` (a0, a1, a2, b1, b2, s) of contact
+        ``i`` (the coefficients are linear in ``u``).
+    flat : ndarray (6, 6 m)
+        The same, arranged so that ``U @ flat`` holds every coefficient of motions ``U`` (N, 6).
+    alpha, spin_e, spin_l : ndarray (m,)
+        ``alpha = mu^2`` (0 for frictionless), ``spin_e = mu_s`` for SFCe, ``spin_l = mu_s`` for SFCl
+        (0 otherwise): ``F = sqrt(max(alpha q^2 + spin_e^2 s^2, spin_l^2 s^2))``.
+    """
+
+    rows: np.ndarray
+    flat: np.ndarray
+    code: np.ndarray
+    alpha: np.ndarray
+    spin_e: np.ndarray
+    spin_l: np.ndarray
+    friction: np.ndarray  # indices of the contacts with friction (code != 0)
+
+    @property
+    def m(self) -> int:
+        return self.rows.shape[1]
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (m, 3) arrays."""
+    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
+
+
+def face_data(r0, n, o, t, code, mu, ms) -> FaceData:
+    """:class:`FaceData` of contacts at nominal points ``r0`` with frames ``(n, o, t)`` (each (m, 3))."""
+    r0, n, o, t = (np.asarray(v, dtype=float) for v in (r0, n, o, t))
+    code = np.asarray(code)
+    m = len(r0)
+    z = np.zeros((m, 3))
+    rows = np.stack([
+        np.hstack([n, _cross_rows(r0, n)]),  # a0 = n.eps + (r0 x n).phi
+        np.hstack([z, -t]),  # a1 = -t.phi
+        np.hstack([z, o]),  # a2 = o.phi
+        np.hstack([o, _cross_rows(r0, o)]),  # b1
+        np.hstack([t, _cross_rows(r0, t)]),  # b2
+        np.hstack([z, n]),  # s = n.phi
+    ])
+    flat = np.ascontiguousarray(rows.transpose(2, 0, 1).reshape(6, 6 * m))
+    mu, ms = np.asarray(mu, dtype=float), np.asarray(ms, dtype=float)
+    alpha = np.where(code != 0, mu * mu, 0.0)
+    return FaceData(rows, flat, code, alpha, np.where(code == 2, ms, 0.0), np.where(code == 3, ms, 0.0),
+                    np.flatnonzero(code != 0))
+
+
+def coefficients(D: FaceData, U: np.ndarray) -> np.ndarray:
+    """The coefficients (a0, a1, a2, b1, b2, s) of motions ``U`` (N, 6): shape (6, N, m)."""
+    C = U @ D.flat
+    return C.reshape(len(U), 6, D.m).transpose(1, 0, 2)
+
+
+def values(D: FaceData, C: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    """zeta_i at in-face offsets (x1, x2) of shape (N, m) or (N, m, K)."""
+    a0, a1, a2, b1, b2, s = C
+    al, se, sl = D.alpha, D.spin_e, D.spin_l
+    if x1.ndim == 3:
+        a0, a1, a2, b1, b2, s = (c[..., None] for c in C)
+        al, se, sl = al[:, None], se[:, None], sl[:, None]
+    e1, e2 = b1 - s * x2, b2 + s * x1
+    return a0 + a1 * x1 + a2 * x2 - np.sqrt(np.maximum(al * (e1 * e1 + e2 * e2) + (se * s) ** 2, (sl * s) ** 2))
+
+
+# ----------------------------------------------------------------------------- inner maxima
+
+
+def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int, tol: float = 1e-14):
+    """Local maxima of zeta on the circle ||x|| = rho for the contacts with friction: the one near the
+    best of ``grid`` equally spaced angles (safeguarded Newton), and the kinks of ``F`` (the circle point
+    nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 3)."""
+    f = D.friction
+    a0, a1, a2, b1, b2, s = (c[:, f] for c in C)
+    al = D.alpha[f]
+    beta = (D.spin_e[f] * s) ** 2
+    gam = (D.spin_l[f] * s) ** 2
+    P0 = b1 * b1 + b2 * b2 + (s * rho) ** 2
+    Pc, Ps = 2.0 * rho * s * b2, -2.0 * rho * s * b1
+    A1, A2 = rho * a1, rho * a2
+    th = np.linspace(0.0, 2.0 * np.pi, grid, endpoint=False)
+    cg, sg = np.cos(th), np.sin(th)
+    V = a0[..., None] + A1[..., None] * cg + A2[..., None] * sg - np.sqrt(np.maximum(
+        al[:, None] * (P0[..., None] + Pc[..., None] * cg + Ps[..., None] * sg) + beta[..., None], gam[..., None]))
+    k = np.argmax(V, axis=-1)
+    t0 = th[k]
+    h = 2.0 * np.pi / grid
+    lo, hi, t = t0 - h, t0 + h, t0
+    for _ in range(iters):
+        c, sn = np.cos(t), np.sin(t)
+        P = P0 + Pc * c + Ps * sn
+        dP = Ps * c - Pc * sn
+        W = al * P + beta
+        smooth = W > gam
+        F = np.sqrt(np.maximum(W, 1e-200))
+        dF = np.where(smooth, al * dP / (2.0 * F), 0.0)
+        ddF = np.where(smooth, al * (P0 - P) / (2.0 * F) - (al * dP) ** 2 / (4.0 * F ** 3), 0.0)
+        d1 = A2 * c - A1 * sn - dF
+        d2 = -(A1 * c + A2 * sn) - ddF
+        up = d1 > 0
+        lo = np.where(up, t, lo)
+        hi = np.where(up, hi, t)
+        newton = t - d1 / np.where(d2 < 0, d2, -1.0)
+        ok = (d2 < 0) & (newton >= lo) & (newton <= hi)
+        tn = np.where(ok, newton, 0.5 * (lo + hi))
+        step = np.abs(tn - t)
+        t = tn
+        if step.max() <= tol:
+            break
+    # kinks: the apex x = J b / s of a hard contact projected on the circle; SFCl where
+    # alpha P(theta) = gamma, P = P0 + R cos(theta - psi)
+    t_apex = np.arctan2(b1, -b2) + np.where(s < 0, np.pi, 0.0)
+    R = np.hypot(Pc, Ps)
+    psi = np.arctan2(Ps, Pc)
+    cosk = np.clip((gam / np.where(al > 0, al, 1.0) - P0) / np.where(R > 0, R, 1.0), -1.0, 1.0)
+    dk = np.arccos(cosk)
+    sfcl = D.code[f] == 3
+    t_k1 = np.where(sfcl, psi + dk, t_apex)
+    t_k2 = np.where(sfcl, psi - dk, t_apex)
+    return np.stack([t0, t, t_k1, t_k2], axis=-1)
+
+
+def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16):
+    """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x) for motions ``U`` (N, 6): the values
+    (N, m) and the maximisers x (N, m, 2) (in-face offsets along the nominal (o_i, t_i))."""
+    C = coefficients(D, U)
+    N, m = C.shape[1:]
+    if rho == 0.0:
+        z = np.zeros((N, m))
+        return values(D, C, z, z), np.zeros((N, m, 2))
+    a0, a1, a2 = C[0], C[1], C[2]
+    # the maximiser of the linear part on the circle: exact for frictionless contacts
+    na = np.hypot(a1, a2)
+    pos = na > 0
+    r_na = np.where(pos, rho / np.where(pos, na, 1.0), 0.0)
+    X = np.stack([a1 * r_na, a2 * r_na], axis=-1)
+    G = a0 + a1 * X[..., 0] + a2 * X[..., 1]
+    f = D.friction
+    if len(f) == 0:
+        return G, X
+    Cf = C[:, :, f]
+    a0, a1, a2, b1, b2, s = Cf
+    code, al, se, sl = D.code[f], D.alpha[f], D.spin_e[f], D.spin_l[f]
+    beta, gam = (se * s) ** 2, (sl * s) ** 2
+
+    def value(x1, x2):
+        e1, e2 = b1 - s * x2, b2 + s * x1
+        return a0 + a1 * x1 + a2 * x2 - np.sqrt(np.maximum(al * (e1 * e1 + e2 * e2) + beta, gam))
+
+    bx1, bx2 = X[:, f, 0], X[:, f, 1]
+    best = value(bx1, bx2)
+    cands = [(0.0, 0.0)]  # the centre
+    tc = _circle_search(D, C, rho, grid, iters)  # the circle's local maximum and kinks
+    for j in range(tc.shape[-1]):
+        cands.append((rho * np.cos(tc[..., j]), rho * np.sin(tc[..., j])))
+    # the unconstrained maximiser: y = b + s J x maximises L.y - F(|y|), L = J a / s
+    ok = np.abs(s) > 1e-300
+    ss = np.where(ok, s, 1.0)
+    L1, L2 = -a2 / ss, a1 / ss
+    nL = np.hypot(L1, L2)
+    mu = np.sqrt(al)
+    below = nL < mu
+    ams = np.abs(s)
+    tq = np.where(code == 2, se * ams * nL / (mu * np.sqrt(np.maximum(mu * mu - nL * nL, 1e-300))), 0.0)
+    tq = np.where(code == 3, sl * ams / mu, tq)
+    tq = np.where(below, tq, 0.0)
+    nLs = np.where(nL > 0, nL, 1.0)
+    v1, v2 = tq * L1 / nLs - b1, tq * L2 / nLs - b2
+    xs1, xs2 = v2 / ss, -v1 / ss  # x = J^T (y - b) / s
+    inside = ok & below & (xs1 * xs1 + xs2 * xs2 <= rho * rho)
+    cands.append((np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)))
+    for x1, x2 in cands:
+        v = value(x1, x2)
+        better = v > best
+        best = np.where(better, v, best)
+        bx1 = np.where(better, x1, bx1)
+        bx2 = np.where(better, x2, bx2)
+    G[:, f] = best
+    X[:, f, 0] = bx1
+    X[:, f, 1] = bx2
+    return G, X
+
+
+# ----------------------------------------------------------------------------- derivatives
+
+
+def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, kink_rtol: float = 1e-7):
+    r"""Gradients (N, m, 6) and Hessians (N, m, 6, 6) of :math:`g_i` at unit motions ``U`` (N, 6) whose
+    maximisers are ``X`` (N, m, 2), and a flag (N, m) that :math:`g_i` is twice differentiable there.
+
+    With :math:`\zeta = c(x)^Tu - \|K(x)u\|` (``K``: 3 x 6, rows :math:`\sqrt\alpha(\nabla b_1 - x_2\nabla s)`,
+    :math:`\sqrt\alpha(\nabla b_2 + x_1\nabla s)`, :math:`\mu_s\nabla s`), affine in ``x``: the envelope
+    gradient :math:`c - K^T\hat z` (:math:`z = Ku`), and the Hessian of the maximum by the implicit
+    function theorem in the chart of the maximiser (the angle on the circle, ``x`` inside); a hard
+    contact at its apex inside the disc by the closed form :math:`g = a_0 + (a_2 b_1 - a_1 b_2)/s`.
+    """
+    R0, R1, R2, R3, R4, R5 = D.rows  # each (m, 6)
+    a0, a1, a2, b1, b2, s = coefficients(D, U)  # each (N, m)
+    x1, x2 = X[..., 0], X[..., 1]
+    e1, e2 = b1 - s * x2, b2 + s * x1
+    q2 = e1 * e1 + e2 * e2
+    beta = (D.spin_e * s) ** 2
+    gam = (D.spin_l * s) ** 2
+    cone = D.alpha * q2 + beta >= gam  # the friction-cone branch (else SFCl's spin branch, F = mu_s |s|)
+    sa = np.where(cone, np.sqrt(D.alpha), 0.0)
+    se = np.where(cone, D.spin_e, D.spin_l)
+    z = np.stack([sa * e1, sa * e2, se * s], axis=-1)  # (N, m, 3) = K u
+    F = np.sqrt((z * z).sum(axis=-1))
+    hasF = F > 0
+    invF = np.where(hasF, 1.0 / np.where(hasF, F, 1.0), 0.0)
+    zh = z * invF[..., None]
+    K = np.stack([sa[..., None] * (R3 - x2[..., None] * R5), sa[..., None] * (R4 + x1[..., None] * R5),
+                  se[..., None] * np.broadcast_to(R5, sa.shape + (6,))], axis=-2)  # (N, m, 3, 6)
+    c = R0 + x1[..., None] * R1 + x2[..., None] * R2
+    grad = c - np.einsum("nmk,nmkj->nmj", zh, K)
+    Pz = np.eye(3) - zh[..., :, None] * zh[..., None, :]
+    PK = np.einsum("nmab,nmbj->nmaj", Pz, K) * invF[..., None, None]
+    f_uu = -np.einsum("nmai,nmaj->nmij", K, PK)
+    # x-chart: Z_x = d(Ku)/dx (N, m, 3, 2)
+    ssa = sa * s
+    Zx = np.zeros(sa.shape + (3, 2))
+    Zx[..., 1, 0] = ssa
+    Zx[..., 0, 1] = -ssa
+    f_x = np.stack([a1 - zh[..., 1] * ssa, a2 + zh[..., 0] * ssa], axis=-1)
+    PZ = np.einsum("nmab,nmbc->nmac", Pz, Zx) * invF[..., None, None]
+    f_xx = -np.einsum("nmac,nmad->nmcd", Zx, PZ)
+    KxTz = np.stack([(zh[..., 1] * sa)[..., None] * R5, -(zh[..., 0] * sa)[..., None] * R5], axis=-1)
+    f_ux = np.stack([np.broadcast_to(R1, KxTz.shape[:-1]), np.broadcast_to(R2, KxTz.shape[:-1])], axis=-1) - KxTz \
+        - np.einsum("nmaj,nmac->nmjc", K, PZ)
+    scale_F = np.einsum("nmkj,nj->nm", np.abs(K), np.abs(U)) + 1e-300
+    at_apex = (sa > 0) & (F <= kink_rtol * scale_F)
+    if rho == 0.0:
+        hess, smooth = f_uu, ~at_apex
+    else:
+        on_circle = x1 * x1 + x2 * x2 >= rho * rho * (1 - 1e-10)
+        # the circle: chart theta, x' = v = J x, x'' = -x
+        v = np.stack([-x2, x1], axis=-1)
+        f_tt = np.einsum("nmc,nmcd,nmd->nm", v, f_xx, v) - (f_x * X).sum(axis=-1)
+        f_ut = np.einsum("nmjc,nmc->nmj", f_ux, v)
+        sft = np.where(f_tt < 0, f_tt, -1.0)
+        h_circ = f_uu - f_ut[..., :, None] * f_ut[..., None, :] / sft[..., None, None]
+        # inside: the 2 x 2 chart
+        h11, h12, h21, h22 = f_xx[..., 0, 0], f_xx[..., 0, 1], f_xx[..., 1, 0], f_xx[..., 1, 1]
+        det = h11 * h22 - h12 * h21
+        nd = (h11 < 0) & (det > 0)
+        sdet = np.where(nd, det, 1.0)
+        inv = np.stack([np.stack([h22, -h12], -1), np.stack([-h21, h11], -1)], -2) / sdet[..., None, None]
+        h_in = f_uu - np.einsum("nmjc,nmcd,nmkd->nmjk", f_ux, inv, f_ux)
+        # a hard contact at its apex inside: g = a0 + (a2 b1 - a1 b2) / s
+        apex = at_apex & (D.code == 1) & ~on_circle
+        s_safe = np.where(np.abs(s) > 0, s, 1.0)
+        Nq = a2 * b1 - a1 * b2
+        dN = b1[..., None] * R2 + a2[..., None] * R3 - b2[..., None] * R1 - a1[..., None] * R4
+        ddN = np.einsum("mi,mj->mij", R2, R3) - np.einsum("mi,mj->mij", R1, R4)
+        ddN = ddN + ddN.transpose(0, 2, 1)
+        i1, i2, i3 = 1.0 / s_safe, 1.0 / s_safe ** 2, 2.0 * Nq / s_safe ** 3
+        g_apex = R0 + dN * i1[..., None] - (Nq * i2)[..., None] * R5
+        RR = R5[:, :, None] * R5[:, None, :]
+        h_apex = (ddN * i1[..., None, None] - (dN[..., :, None] * R5[:, None, :] + R5[:, :, None] * dN[..., None, :]) * i2[..., None, None]
+                  + i3[..., None, None] * RR)
+        grad = np.where(apex[..., None], g_apex, grad)
+        hess = np.where(on_circle[..., None, None], h_circ, h_in)
+        hess = np.where(apex[..., None, None], h_apex, hess)
+        smooth = np.where(on_circle, (f_tt < 0) & ~at_apex, nd | apex)
+        smooth &= ~(apex & (np.abs(s) <= 1e-12 * scale_F))
+    # SFCl at its kink (both branches of the max equal)
+    tq, sp = np.sqrt(D.alpha * q2), D.spin_l * np.abs(s)
+    smooth = smooth & ~((D.code == 3) & (np.abs(tq - sp) <= kink_rtol * (tq + sp + 1e-300)))
+    return grad, 0.5 * (hess + np.swapaxes(hess, -1, -2)), smooth
+
+
+# ----------------------------------------------------------------------------- the outer problem
+
+
+@dataclass(frozen=True)
+class SQPResult:
+    """Result of :func:`sqp` for N starts: the end points ``u`` (N, 6), their values (N,), margins g
+    (N, m) and maximisers x (N, m, 2); ``converged`` (N,): the subproblem predicted no further gain at
+    a point where every active g_i is twice differentiable; ``iterations`` (N,)."""
+
+    u: np.ndarray
+    value: np.ndarray
+    g: np.ndarray
+    x: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    abandoned: np.ndarray  # stopped far below a converged start with almost no predicted gain
+
+
+def _tangent_bases(U: np.ndarray) -> np.ndarray:
+    """Orthonormal bases (N, 6, 5) of the complements of unit rows of ``U`` (N, 6) (Householder)."""
+    N, w = U.shape
+    k = np.argmax(np.abs(U), axis=1)
+    rows = np.arange(N)
+    V = U.copy()
+    V[rows, k] += np.where(U[rows, k] >= 0, 1.0, -1.0)
+    H = np.eye(w)[None] - V[:, :, None] * V[:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
+    keep = np.ones((N, w), dtype=bool)
+    keep[rows, k] = False
+    return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
+
+
+def _support_kkt(g: np.ndarray, Kr: np.ndarray, W: np.ndarray):
+    """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean):
+    lambda (N, k) (zero off the support) and tau (N,)."""
+    N, k = g.shape
+    idx = np.arange(k)
+    M = np.zeros((N, k + 1, k + 1))
+    M[:, :k, :k] = np.where(W[:, :, None] & W[:, None, :], Kr, 0.0)
+    M[:, idx, idx] = np.where(W, Kr[:, idx, idx], 1.0)
+    M[:, :k, k] = np.where(W, -1.0, 0.0)
+    M[:, k, :k] = np.where(W, 1.0, 0.0)
+    rhs = np.zeros((N, k + 1))
+    rhs[:, :k] = np.where(W, -g, 0.0)
+    rhs[:, k] = 1.0
+    try:
+        sol = np.linalg.solve(M, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # a singular support: least squares
+        sol = np.einsum("nij,nj->ni", np.linalg.pinv(M), rhs)
+    return sol[:, :k], sol[:, k]
+
+
+def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1e-12):
+    r"""min over the simplex of :math:`g^T\lambda + \frac12\lambda^T K\lambda` for each row (``g``
+    (N, k), ``K`` (N, k, k) PSD) by a primal active-set method, all rows at once, from the supports
+    ``guess`` (N, k) (boolean; from the best vertex where its solution is not feasible).  Returns
+    (lambda (N, k), tau (N,)), with :math:`\tau` the common value of :math:`g + K\lambda` on the support."""
+    N, k = g.shape
+    rows = np.arange(N)
+    idx = np.arange(k)
+    Kr = Kq.copy()
+    Kr[:, idx, idx] += 1e-13 * np.maximum(np.max(np.diagonal(Kq, axis1=1, axis2=2), axis=1), 1e-300)[:, None]
+    gs = np.maximum(np.max(np.abs(g), axis=1), 1e-300)
+    vertex = np.zeros((N, k), dtype=bool)
+    vertex[rows, np.argmin(g, axis=1)] = True
+    W = guess & True
+    W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
+    for _ in range(3):  # a feasible start: drop the most negative multiplier of the guess
+        cand, tau = _support_kkt(g, Kr, W)
+        bad = np.where(W, cand, np.inf)
+        jn = np.argmin(bad, axis=1)
+        neg = bad[rows, jn] < -tol
+        if not neg.any():
+            break
+        W[rows[neg], jn[neg]] = False
+        W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
+    start_ok = np.all(np.where(W, cand >= -tol, True), axis=1)
+    W = np.where(start_ok[:, None], W, vertex)
+    lam = np.where(start_ok[:, None], np.maximum(cand, 0.0), vertex.astype(float))
+    lam = np.where(W, lam, 0.0)
+    # the vertex starts' own solution (the others have theirs)
+    cand = np.where(start_ok[:, None], cand, vertex.astype(float))
+    tau = np.where(start_ok, tau, np.min(g, axis=1))
+    done = np.zeros(N, dtype=bool)
+    tau_f = np.zeros(N)
+    for step in range(4 * k + 4):
+        if step:
+            cand, tau = _support_kkt(g, Kr, W)
+        okW = np.all(np.where(W, cand >= -tol, True), axis=1) & ~done
+        lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
+        mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
+        mult = np.where(W, np.inf, mult)
+        j = np.argmin(mult, axis=1)
+        opt = okW & (mult[rows, j] >= -tol * gs)
+        tau_f = np.where(opt, tau, tau_f)
+        done |= opt
+        add = okW & ~opt
+        W[rows[add], j[add]] = True
+        # not feasible on W: move towards its solution until a component reaches 0, drop it
+        back = ~okW & ~done
+        if back.any():
+            dlt = cand - lam
+            neg = W & (dlt < 0)
+            steps = np.where(neg, lam / np.where(neg, -dlt, 1.0), np.inf)
+            j2 = np.argmin(steps, axis=1)
+            a = np.minimum(steps[rows, j2], 1.0)
+            moved = np.maximum(lam + a[:, None] * dlt, 0.0)
+            moved[rows, j2] = 0.0
+            lam = np.where(back[:, None], moved, lam)
+            W[rows[back], j2[back]] = False
+        if done.all():
+            break
+    tau_f = np.where(done, tau_f, tau)
+    lam = np.where(W, lam, 0.0)
+    return lam / np.maximum(lam.sum(axis=1), 1e-300)[:, None], tau_f
+
+
+def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray, lev: np.ndarray, scale: float):
+    """The positive definite matrix ``B`` (n, 5, 5) of the subproblem: minus the Lagrangian Hessian
+    ``sum_i w_i W_i``, augmented on the span of the active gradients' differences (this does not change
+    the step when the active set ``on`` is right: only the curvature along the active manifold matters),
+    then shifted to be positive definite plus the Levenberg term ``lev``; and its smallest eigenvalue
+    before the shift."""
+    Wl = np.einsum("nk,nkac->nac", w, Wi)
+    Bm = -0.5 * (Wl + np.swapaxes(Wl, 1, 2))
+    wt = np.where(on, w, 0.0)
+    wt = wt / np.maximum(wt.sum(axis=1, keepdims=True), 1e-300)
+    pbar = np.einsum("nk,nka->na", wt, p)
+    Dv = (p - pbar[:, None]) * on[..., None]
+    ev, evec = np.linalg.eigh(np.einsum("nka,nkb->nab", Dv, Dv))
+    span = (ev > 1e-20 * np.maximum(ev[:, -1:], 1e-300)) & (ev > 0)
+    YY = np.einsum("nai,ni,nbi->nab", evec, span.astype(float), evec)
+    sig = 2.0 * np.max(np.abs(np.linalg.eigvalsh(Bm)), axis=1) + 1e-8 * scale
+    Bm = Bm + sig[:, None, None] * YY
+    emin = np.linalg.eigvalsh(Bm)[:, 0]
+    shift = np.where((emin <= 0) | (lev > 0), np.maximum(0.0, -emin) + 1e-10 * scale + lev, 0.0)
+    return Bm + shift[:, None, None] * np.eye(Bm.shape[-1]), emin
+
+
+def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int = 60, max_active: int = 8,
+        tol: float = 1e-15, grid: int = 48, hopeless: float = 2.0, meet: float = 1e-4) -> SQPResult:
+    r"""Local maxima of :math:`\min_i g_i(u)` on the unit sphere from the rows of ``U0`` (N, 6), all
+    starts iterated together (see the module docstring).
+
+    A start is abandoned when it is below the best converged value by more than ``hopeless`` times
+    what it could gain in the iterations left, at the gain its subproblem predicts or at its rate of
+    progress over the last three iterations (it cannot catch up within the budget); a start that met
+    another one, or came within ``meet`` of a converged end point (it is converging to it), is
+    stopped as abandoned too."""
+    U = np.asarray(U0, dtype=float)
+    U = U / np.linalg.norm(U, axis=1, keepdims=True)
+    N, m = len(U), D.m
+    G, X = margins(D, U, rho, grid)
+    val = G.min(axis=1)
+    k = min(m, max_active)
+    lam = np.zeros((N, m))
+    lam[np.arange(N), np.argmin(G, axis=1)] = 1.0
+    lev = np.zeros(N)  # no Levenberg term: the trust radius below limits the steps
+    radius = np.full(N, np.inf)
+    live = np.ones(N, dtype=bool)
+    conv = np.zeros(N, dtype=bool)
+    gave_up = np.zeros(N, dtype=bool)
+    iters = np.zeros(N, dtype=int)
+    eye5 = np.eye(5)
+    hist = np.empty((N, max_iter + 1))  # the value after each iteration
+    hist[:, 0] = val
+    for it in range(max_iter):
+        idx = np.flatnonzero(live)
+        if len(idx) == 0:
+            break
+        n = len(idx)
+        rows = np.arange(n)[:, None]
+        u, g, v0 = U[idx], G[idx], val[idx]
+        grad, hess, smooth = margin_derivatives(D, u, X[idx], rho)
+        Q = _tangent_bases(u)
+        sel = np.argsort(g, axis=1)[:, :k]
+        gs, ls, sm = g[rows, sel], lam[idx][rows, sel], smooth[rows, sel]
+        grs = grad[rows, sel]
+        p = np.einsum("nkj,nja->nka", grs, Q)
+        Wi = np.einsum("nja,nkjb,nbc->nkac", Q, hess[rows, sel], Q) - np.einsum("nkj,nj->nk", grs, u)[..., None, None] * eye5
+        fin = np.isfinite(Wi).all(axis=(2, 3))
+        Wi = np.where((sm & fin)[..., None, None], Wi, 0.0)
+        bad = ~np.isfinite(p).all(axis=(1, 2)) | ~np.isfinite(gs).all(axis=1)
+        if bad.any():  # non-finite derivatives (a degenerate point): handed to the fallback
+            live[idx[bad]] = False
+            p = np.where(bad[:, None, None], 0.0, p)
+            gs = np.where(bad[:, None], 0.0, gs)
+        # the subproblem with the Lagrangian Hessian of the multipliers ls; re-solved once with its
+        # own multipliers when they change the support (a constraint entering with its curvature)
+        B = np.empty((n, 5, 5))
+        BinvP = np.empty((n, 5, k))
+        lq, tau, emin = np.empty((n, k)), np.empty(n), np.empty(n)
+        todo = np.arange(n)
+        for _round in range(3):
+            Bt, emin[todo] = _model_hessian(Wi[todo], p[todo], ls[todo] * sm[todo], ls[todo] > 1e-9, lev[idx[todo]], scale)
+            B[todo] = Bt
+            BinvP[todo] = np.linalg.solve(Bt, np.swapaxes(p[todo], 1, 2))  # (., 5, k)
+            Kq = p[todo] @ BinvP[todo]
+            lt, tau[todo] = _simplex_qp(gs[todo], 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls[todo] > 1e-9)
+            lq[todo] = lt
+            changed = np.any((lt > 1e-9) != (ls[todo] > 1e-9), axis=1)
+            if not changed.any():
+                break
+            ls[todo[changed]] = lt[changed]
+            todo = todo[changed]
+        d = np.einsum("nak,nk->na", BinvP, lq)
+        pred = tau - 0.5 * np.einsum("na,nab,nb->n", d, B, d) - v0
+        if bad.any():
+            pred = np.where(bad, 0.0, pred)
+            d = np.where(bad[:, None], 0.0, d)
+        # converged: no predicted gain; or the steps failed down to a tiny radius with a gain predicted
+        # at the level of rounding
+        stop = (pred <= tol * scale) | (np.linalg.norm(d, axis=1) <= 1e-13) | ((radius[idx] < 1e-12) & (pred <= 1e-12 * scale))
+        if stop.any():
+            ok = np.all(sm | (lq <= 1e-12), axis=1) & ~bad
+            conv[idx[stop]] = ok[stop]
+            live[idx[stop]] = False
+        if conv.any():
+            # cannot catch up with the best converged start within the iteration budget, at the
+            # predicted gain or at the recent rate of progress, with a margin of ``hopeless``
+            left = max_iter - it
+            rate = (v0 - hist[idx, max(it - 3, 0)]) / max(min(it, 3), 1) if it >= 3 else np.full(len(idx), np.inf)
+            reach = hopeless * np.minimum(max_iter * np.maximum(pred, 0.0), left * np.maximum(rate, 0.0))
+            far = ~stop & (np.max(val[conv]) - v0 > reach)
+            gave_up[idx[far]] = True
+            live[idx[far]] = False
+            stop = stop | far
+        go = ~stop
+        if not go.any():
+            break
+        gi = idx[go]
+        iters[gi] += 1
+        # the step, shortened to the trust radius; its predicted gain on the model
+        nd = np.linalg.norm(d[go], axis=1)
+        alpha = np.minimum(1.0, radius[gi] / np.maximum(nd, 1e-300))
+        ds = d[go] * alpha[:, None]
+        pr = np.min(gs[go] + np.einsum("nka,na->nk", p[go], ds), axis=1) - 0.5 * np.einsum("na,nab,nb->n", ds, B[go], ds) - v0[go]
+        un = u[go] + np.einsum("nab,nb->na", Q[go], ds)
+        un /= np.linalg.norm(un, axis=1, keepdims=True)
+        Gn, Xn = margins(D, un, rho, grid)
+        vn = Gn.min(axis=1)
+        gain = vn - v0[go]
+        take = gain > 0.0
+        good = take & (gain >= 0.1 * pr)
+        t = gi[take]
+        U[t], G[t], X[t], val[t] = un[take], Gn[take], Xn[take], vn[take]
+        lg = gi[good]
+        lam[lg] = 0.0
+        sg = sel[go][good]
+        lam[lg[:, None], sg] = lq[go][good]
+        # trust radius: a quarter of a failed step; doubled after a good step that it limited
+        rd = np.where(good, np.where((gain >= 0.75 * pr) & (alpha < 1.0), 2.0 * radius[gi], radius[gi]), 0.25 * nd * alpha)
+        radius[gi] = rd
+        live[gi[rd < 1e-16]] = False
+        hist[:, it + 1] = val
+        # starts that met (each other, or a converged end point): keep the first
+        li = np.flatnonzero(live)
+        if len(li) > 1:
+            dd = np.linalg.norm(U[li][:, None] - U[li][None], axis=2)
+            dup = np.triu(dd < 1e-9, 1).any(axis=0)
+            live[li[dup]] = False
+            gave_up[li[dup]] = True
+        li = np.flatnonzero(live)
+        if len(li) and conv.any():
+            near = np.any(np.linalg.norm(U[li][:, None] - U[conv][None], axis=2) < meet, axis=1)
+            live[li[near]] = False
+            gave_up[li[near]] = True
+    return SQPResult(U, val, G, X, conv, iters, gave_up)

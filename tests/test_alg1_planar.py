@@ -1,0 +1,113 @@
+"""graspkit._alg1_planar (Algorithm 1 of paper 003 on planar faces): the inner maxima g_i(u) against a
+brute-force maximisation over the disc, their envelope gradients and implicit-function Hessians against
+finite differences of g_i, and the SQP's optima against the alternating ascent of graspkit.robustness
+(an independent local method: barrier solves at fixed contacts) from the same starts."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from graspkit import _alg1_planar as A
+from graspkit import robustness as R
+from graspkit.spec import load_grasp_file
+from graspkit.testing import attained_zeta, seeded_planar_face_grasp
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _problem(source, rho, kappa=1.0):
+    grasp, regs = R._resolve(source)
+    P = R._problem(grasp, regs, kappa, rho)
+    return grasp, P, A.face_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+
+
+def _brute(D, U, rho, rings=60, angles=2048):
+    """max of zeta_i over a polar grid of the disc (rings x angles, plus the centre): (N, m)."""
+    C = A.coefficients(D, U)
+    r = rho * np.sqrt(np.linspace(0.0, 1.0, rings))
+    th = np.linspace(0.0, 2 * np.pi, angles, endpoint=False)
+    x1 = (r[:, None] * np.cos(th)[None]).ravel()
+    x2 = (r[:, None] * np.sin(th)[None]).ravel()
+    N, m = C.shape[1:]
+    out = np.full((N, m), -np.inf)
+    for k in range(0, len(x1), 8192):
+        V = A.values(D, C, np.broadcast_to(x1[k:k + 8192], (N, m, len(x1[k:k + 8192]))),
+                     np.broadcast_to(x2[k:k + 8192], (N, m, len(x2[k:k + 8192]))))
+        out = np.maximum(out, V.max(axis=-1))
+    return out
+
+
+@pytest.mark.parametrize("index", range(8))
+def test_inner_maxima_against_brute_force_and_attained(index):
+    grasp = seeded_planar_face_grasp(index)
+    rho = 1.5
+    _, P, D = _problem(grasp, rho)
+    U = R._sphere_sample(40, np.random.default_rng(index))
+    G, X = A.margins(D, U, rho)
+    B = _brute(D, U, rho)
+    # at least the grid maximum (to rounding); it may be above (the apex of a hard contact's cone is a
+    # sharp peak between grid points), but it is attained, see below
+    assert np.all(G >= B - 1e-12 * P.scale)
+    assert np.all(np.linalg.norm(X, axis=-1) <= rho * (1 + 1e-12))
+    # attained: zeta_i recomputed from the grasp-matrix blocks at the returned positions
+    for k in range(0, 40, 7):
+        pos = R._positions(P, X[k])
+        assert attained_zeta(grasp, U[k], pos) == pytest.approx(G[k], abs=1e-12 * P.scale)
+
+
+def _fd(D, u, rho, h=1e-5):
+    """Central finite differences of g (m,) at u: gradient (m, 6) and Hessian (m, 6, 6)."""
+    E = np.eye(6)
+
+    def g(v):
+        return A.margins(D, v[None], rho)[0][0]
+
+    grad = np.stack([(g(u + h * E[a]) - g(u - h * E[a])) / (2 * h) for a in range(6)], axis=-1)
+    hess = np.empty((D.m, 6, 6))
+    for a in range(6):
+        for b in range(a, 6):
+            f = (g(u + h * (E[a] + E[b])) - g(u + h * (E[a] - E[b])) - g(u - h * (E[a] - E[b])) + g(u - h * (E[a] + E[b])))
+            hess[:, a, b] = hess[:, b, a] = f / (4 * h * h)
+    return grad, hess
+
+
+@pytest.mark.parametrize("index, rho", [(0, 1.5), (4, 1.5), (6, 0.5), (9, 1.5), ("wedge", 4.0), ("wedge", 2.0)])
+def test_derivatives_against_finite_differences(index, rho):
+    src = load_grasp_file(EXAMPLES / "wedge.yaml") if index == "wedge" else seeded_planar_face_grasp(index)
+    _, P, D = _problem(src, rho)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(4):
+        u = rng.normal(size=6)
+        u /= np.linalg.norm(u)
+        _, X = A.margins(D, u[None], rho)
+        grad, hess, smooth = A.margin_derivatives(D, u[None], X, rho)
+        fg, fh = _fd(D, u, rho)
+        for i in np.flatnonzero(smooth[0]):
+            s = max(1.0, float(np.abs(hess[0, i]).max()))
+            assert np.abs(grad[0, i] - fg[i]).max() <= 1e-6 * P.scale
+            assert np.abs(hess[0, i] - fh[i]).max() <= 1e-3 * s
+            checked += 1
+    assert checked >= 8
+
+
+@pytest.mark.parametrize("rho, expected", [(4.0, 0.0566175932228996), (3.0, 0.018513225580678), (1.0, -0.036337696525205)])
+def test_sqp_optimum_is_a_local_maximum(rho, expected):
+    # from the best screened start, the SQP converges to the wedge's zeta* (the values of the previous
+    # alternating-ascent implementation, checked there against a dense run), and no nearby unit
+    # motion has a larger min_i g_i (a local maximum on the sphere, not only a KKT point)
+    gf = load_grasp_file(EXAMPLES / "wedge.yaml")
+    _, P, D = _problem(gf, rho)
+    U = R._sphere_sample(1500, np.random.default_rng(20050404))
+    G, _ = A.margins(D, U, rho, grid=24, iters=8)
+    res = A.sqp(D, U[np.argsort(-G.min(axis=1))[:1]], rho, P.scale)
+    assert res.converged[0]
+    assert res.value[0] == pytest.approx(expected, abs=1e-10)
+    assert res.value[0] == pytest.approx(res.g[0].min(), abs=0.0)
+    assert np.linalg.norm(res.u[0]) == pytest.approx(1.0, abs=1e-12)
+    rng = np.random.default_rng(1)
+    for step in (1e-3, 1e-4, 1e-5):
+        V = res.u[0] + step * rng.normal(size=(200, 6))
+        V /= np.linalg.norm(V, axis=1, keepdims=True)
+        assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[0] + 1e-13 * P.scale
