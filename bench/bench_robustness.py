@@ -11,16 +11,23 @@ Everything is measured in this one process; the baseline is the paper-style bise
   root finding on zeta* (the former direct method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
   the 3 s target;
-* zeta*(3), zeta*(4) and rho^s from 20 seeds: the spreads (must be <= 1e-8).
+* zeta*(3), zeta*(4) and rho^s from 20 seeds: the spreads (must be <= 1e-8);
+* with ``--baseline PATH``: Algorithm 1 (zeta*(4) and zeta*(2), warm and cold) also timed with the
+  graspkit found at PATH (another checkout, e.g. the code before a change), in a subprocess started
+  right after this process's own measurement, and the ratios old / new.
 
 Timings are wall-clock on a possibly shared machine; CPU times are printed beside them.
 
-Run:  /tmp/venv/bin/python bench/bench_robustness.py [--points N] [--repeat R] [--quick]
+Run:  /tmp/venv/bin/python bench/bench_robustness.py [--points N] [--repeat R] [--quick] [--baseline PATH]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -44,13 +51,45 @@ def timed(f, repeat=1):
     return out, min(walls), float(np.median(walls)), min(cpus)
 
 
+def alg1_times(gf, repeat: int) -> dict:
+    """Algorithm 1 on the wedge: best CPU times (ms) of zeta*(4) and zeta*(2), warm and cold, and values."""
+    zeta_star(gf, 4.0)
+    out = {}
+    for rho in (4.0, 2.0):
+        def cold(rho=rho):
+            getattr(robustness, "_SEED_CACHE", {}).clear()
+            return zeta_star(gf, rho)
+
+        zc, _, _, cc = timed(cold, repeat=repeat)
+        zw, _, _, cw = timed(lambda rho=rho: zeta_star(gf, rho), repeat=repeat)
+        out[f"{rho:g}"] = {"cold_cpu_ms": cc * 1e3, "warm_cpu_ms": cw * 1e3, "zeta": zw.zeta_star}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=40)
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="skip the equal-accuracy bisection and Brent")
+    ap.add_argument("--baseline", help="a checkout whose graspkit Algorithm 1 is timed for comparison")
+    ap.add_argument("--alg1-json", action="store_true", help=argparse.SUPPRESS)  # the baseline subprocess
     args = ap.parse_args()
     gf = load_grasp_file(EX / "wedge.yaml")
+    if args.alg1_json:
+        print(json.dumps(alg1_times(gf, args.repeat)))
+        return
+    if args.baseline:
+        new = alg1_times(gf, args.repeat)
+        env = dict(os.environ, PYTHONPATH=str(Path(args.baseline).resolve()))
+        run = subprocess.run([sys.executable, __file__, "--alg1-json", "--repeat", str(args.repeat)], env=env,
+                             capture_output=True, text=True, check=True)
+        old = json.loads(run.stdout.strip().splitlines()[-1])
+        for rho in ("4", "2"):
+            o, n = old[rho], new[rho]
+            print(f"baseline  Alg. 1 zeta*({rho}): {args.baseline}: cold {o['cold_cpu_ms']:.1f} ms, warm "
+                  f"{o['warm_cpu_ms']:.1f} ms cpu; this: cold {n['cold_cpu_ms']:.1f} ms, warm {n['warm_cpu_ms']:.1f} ms   "
+                  f"old/new: cold {o['cold_cpu_ms'] / n['cold_cpu_ms']:.2f}, warm {o['warm_cpu_ms'] / n['warm_cpu_ms']:.2f}   "
+                  f"|value difference| {abs(o['zeta'] - n['zeta']):.1e}")
 
     bis, t_bis, _, c_bis = timed(lambda: rho_s(gf, method="bisection", upper=4.0))
     print(f"baseline  bisection rho^s (eps_rho = 1e-4): {bis.rho_s:.6f}  {bis.evaluations} runs of Alg. 1  "

@@ -529,7 +529,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             Kq = p[todo] @ BinvP[todo]
             lt, tau[todo] = _simplex_qp(gs[todo], 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls[todo] > 1e-9)
             lq[todo] = lt
-            changed = np.any((lt > 1e-9) != (ls[todo] > 1e-9), axis=1)
+            changed = np.any((lt > 1e-6) != (ls[todo] > 1e-6), axis=1)
             if not changed.any():
                 break
             ls[todo[changed]] = lt[changed]

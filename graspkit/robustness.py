@@ -338,8 +338,8 @@ _LADDER = (1.04, 1.02, 1.01, 1.005)
 _WARM_TAU0 = 1e-6
 #: Planar faces: the screening of the sphere sample only ranks the candidates (the local solver
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
-_SCREEN_GRID = 24
-_SCREEN_NEWTON = 8
+_SCREEN_GRID = 16
+_SCREEN_NEWTON = 3
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):

@@ -1,17 +1,20 @@
 """Algorithm 1 on planar faces (graspkit.robustness.zeta_star): the default, faster path gives the same
 zeta* as a much denser and slower run, and the value is attained.
 
-The faster path (a coarser circle search when screening the sphere sample, the later fixed-contact
-barrier solves of an ascent started at a small barrier weight, and the rho-independent seeds shared by
-calls on the same grasp) must not change the answer: it is compared to 1e-9 with a run of 6000 sample
-directions and 12 polished candidates, on the wedge of paper 003 (several rho and kappa) and on seeded
-random planar grasps, and the value is recomputed from the definitions (grasp matrix blocks and
-``contacts.zeta``) at the returned motion and worst-case contacts, which must lie in the regions.
+The faster path (a coarser circle search when screening the sphere sample, the SQP of
+graspkit._alg1_planar polishing all candidates at once and dropping the clearly beaten ones, the
+alternating ascent only where the SQP does not converge, the later fixed-contact barrier solves of an
+ascent started at a small barrier weight, and the rho-independent seeds shared by calls on the same
+grasp) must not change the answer: it is compared to 1e-9 with a run of 6000 sample directions and 12
+polished candidates, on the wedge of paper 003 (several rho and kappa) and on seeded random planar
+grasps, and the value is recomputed from the definitions (grasp matrix blocks and ``contacts.zeta``) at
+the returned motion and worst-case contacts, which must lie in the regions.
 
-Known limit (not asserted here): on two of the twenty cases (grasps 0-9 at rho = 0.5 and 1.5),
-``_seeded_grasp(3)`` and ``_seeded_grasp(7)`` at rho = 1.5, the default misses the basin of the maximum
-the dense run finds (2e-2 and 3e-3 below it; the verdict is the same).  Algorithm 1 is not certified
-globally optimal at rho > 0.
+Known limit (not asserted here): ``_seeded_grasp(7)`` at rho = 1.5 misses the basin of a maximum about
+3e-3 higher that the previous implementation's dense run found (-0.198199 against -0.201192; the
+verdict is the same).  (``_seeded_grasp(3)`` at rho = 1.5, the other case listed here before, now
+reaches 0.271554 by default, above both runs of the previous implementation, 0.247073 and 0.266543.)
+Algorithm 1 is not certified globally optimal at rho > 0.
 """
 
 from pathlib import Path
@@ -58,7 +61,9 @@ def test_wedge_same_as_dense(wedge_file, rho, kappa):
 
 # (0, 1.5), (6, 1.5), (9, 1.5): the alternation alone stalled 1e-4 to 1.4e-3 below the dense run; the
 # joint Newton step of _ascend (now on planar faces too) reaches it
-@pytest.mark.parametrize("index, rho", [(0, 0.5), (2, 1.5), (4, 1.5), (5, 1.5), (7, 0.5), (9, 0.5), (0, 1.5), (6, 1.5), (9, 1.5)])
+# (3, 1.5): the alternating ascent alone (before the SQP) missed this maximum by 2.4e-2, even densely
+@pytest.mark.parametrize("index, rho", [(0, 0.5), (2, 1.5), (4, 1.5), (5, 1.5), (7, 0.5), (9, 0.5), (0, 1.5), (6, 1.5), (9, 1.5),
+                                        (3, 1.5)])
 def test_seeded_random_grasps_same_as_dense(index, rho):
     g = _seeded_grasp(index)
     _check(g, g, rho, 1.0)
