@@ -29,12 +29,16 @@ its apex inside the disc has the closed form :math:`g_i = a_0 + (a_2 b_1 - a_1 b
 degenerate chart) are flagged.
 
 Outer problem (:func:`sqp`): :math:`\max t` s.t. :math:`g_i(u)\ge t`, :math:`\|u\| = 1`, by sequential
-quadratic programming on the sphere: the quadratic model of each :math:`g_i` in tangent coordinates
-(retraction :math:`u\leftarrow (u + Qd)/\|u + Qd\|`), the Lagrangian Hessian of the last multipliers
-(shifted to be negative definite, plus a Levenberg term adapted like a trust region), and the
-subproblem solved exactly in its dual (a quadratic over the simplex of the multipliers of the
-lowest margins, by enumeration of its supports).  Steps are accepted on the exact
-:math:`\min_i g_i`; the iteration stops when the subproblem predicts no further gain.
+quadratic programming on the sphere, all starts at once: the quadratic model of each :math:`g_i` in
+tangent coordinates (retraction :math:`u\leftarrow (u + Qd)/\|u + Qd\|`, which adds
+:math:`-(u^T\nabla g_i) I` to the Hessian), the Lagrangian Hessian of the multipliers (re-solved up to
+three times with the subproblem's own multipliers when they change the support), augmented on the span
+of the active gradients' differences and shifted to be positive definite, and the subproblem solved in
+its dual, a quadratic over the simplex of the multipliers of the lowest margins (a primal active-set
+method, :func:`_simplex_qp`).  Steps are shortened to a trust radius and accepted on the exact
+:math:`\min_i g_i`; a start stops when the subproblem predicts no further gain (converged: a KKT point
+at which the active :math:`g_i` are smooth), when it cannot catch up with a converged start within the
+iteration budget, or when it meets a converged end point.
 
 References
 ----------
@@ -461,7 +465,7 @@ def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray,
     ev, evec = np.linalg.eigh(np.einsum("nka,nkb->nab", Dv, Dv))
     span = (ev > 1e-20 * np.maximum(ev[:, -1:], 1e-300)) & (ev > 0)
     YY = np.einsum("nai,ni,nbi->nab", evec, span.astype(float), evec)
-    sig = 2.0 * np.max(np.abs(np.linalg.eigvalsh(Bm)), axis=1) + 1e-8 * scale
+    sig = 2.0 * np.sqrt((Bm * Bm).sum(axis=(1, 2))) + 1e-8 * scale  # >= twice the spectral norm
     Bm = Bm + sig[:, None, None] * YY
     emin = np.linalg.eigvalsh(Bm)[:, 0]
     shift = np.where((emin <= 0) | (lev > 0), np.maximum(0.0, -emin) + 1e-10 * scale + lev, 0.0)

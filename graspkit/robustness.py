@@ -490,6 +490,11 @@ class RobustnessResult:
         ``tolerance`` of the minimum.
     rho, kappa, rho_U : float
         Radius, friction reduction rate and the regularity bound of the regions.
+    method : str
+        How the optimum was polished: ``"sample+sqp"`` (planar faces, the SQP of
+        :func:`graspkit._alg1_planar.sqp`), ``"sample+sqp+alternating-ascent"`` (some candidates also
+        by the alternating ascent, where the SQP did not converge), ``"sample+alternating-ascent"``
+        (``rho = 0`` or curved regions); see the module docstring.
     """
 
     zeta_star: float
@@ -640,7 +645,10 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
                 if best is None or cand[1] > best[1]:
                     best = cand
             elif not sq.abandoned[k]:
+                # the ascent from its screening point; the SQP's end point (attained) competes too
                 starts.append(firsts[k])
+                if best is None or float(sq.value[k]) > best[1]:
+                    best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
         if starts:
             method = "sample+sqp+alternating-ascent"
     for u0 in starts:
