@@ -259,6 +259,50 @@ def zeta_values(eps: np.ndarray, phi: np.ndarray, pts: np.ndarray, nrm: np.ndarr
     return dn - np.maximum(mu * q, ms * np.abs(s))
 
 
+_GRID_MAPS: dict = {}
+
+
+def _grid_maps(patch: CurvedPatch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""The linear maps of ``u`` at the patch's grid points (cached per patch): :math:`d_n = n^T\delta`
+    (6, K), :math:`n\times\delta` (6, 3K) and :math:`s = n^T\varphi` (6, K), with
+    :math:`n\times\delta = [n]_\times\varepsilon + ((n^Tr) I - r n^T)\varphi`."""
+    key = id(patch)
+    hit = _GRID_MAPS.get(key)
+    if hit is not None and hit[0] is patch:
+        return hit[1]
+    r, n = patch.grid_pts, patch.grid_nrm
+    K = len(r)
+    An = np.hstack([n, _cross(r, n)]).T
+    Mc = np.zeros((K, 3, 6))
+    Mc[:, 0, 1], Mc[:, 0, 2] = -n[:, 2], n[:, 1]
+    Mc[:, 1, 0], Mc[:, 1, 2] = n[:, 2], -n[:, 0]
+    Mc[:, 2, 0], Mc[:, 2, 1] = -n[:, 1], n[:, 0]
+    Mc[:, :, 3:] = _dot(n, r)[:, None, None] * np.eye(3) - r[:, :, None] * n[:, None, :]
+    As = np.vstack([np.zeros((3, K)), n.T])
+    maps = (np.ascontiguousarray(An), np.ascontiguousarray(Mc.reshape(3 * K, 6).T), As)
+    if len(_GRID_MAPS) > 256:
+        _GRID_MAPS.clear()
+    _GRID_MAPS[key] = (patch, maps)
+    return maps
+
+
+def _grid_values(patch: CurvedPatch, u: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
+    """:func:`zeta_values` at the patch's grid points for motions ``u`` (N, 6), by matrix products
+    (every term is linear in ``u`` at a fixed point): (N, K)."""
+    An, Mc, As = _grid_maps(patch)
+    dn = u @ An
+    if code == 0:
+        return dn
+    c = (u @ Mc).reshape(len(u), -1, 3)
+    q = np.sqrt(_dot(c, c))
+    if code == 1:
+        return dn - mu * q
+    s = u @ As
+    if code == 2:
+        return dn - np.hypot(mu * q, ms * s)
+    return dn - np.maximum(mu * q, ms * np.abs(s))
+
+
 def _values_at(patch: CurvedPatch, eps, phi, p, code, mu, ms) -> np.ndarray:
     """zeta at per-row parameters p (M, K, 2) -> (M, K)."""
     pts, nrm, _ = patch.frames(p)
@@ -378,7 +422,7 @@ def curved_margins(patch: CurvedPatch, code: int, mu: float, ms: float, u: np.nd
     u = np.asarray(u, dtype=float)
     eps, phi = u[:, :3], u[:, 3:]
     N = len(u)
-    V = zeta_values(eps, phi, patch.grid_pts, patch.grid_nrm, code, mu, ms)
+    V = _grid_values(patch, u, code, mu, ms)
     k = np.argmax(V, axis=1)
     best, bp = V[np.arange(N), k], patch.grid_p[k]
     if not accurate:
