@@ -529,7 +529,10 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         for _round in range(3):
             Bt, emin[todo] = _model_hessian(Wi[todo], p[todo], ls[todo] * sm[todo], ls[todo] > 1e-9, lev[idx[todo]], scale)
             B[todo] = Bt
-            BinvP[todo] = np.linalg.solve(Bt, np.swapaxes(p[todo], 1, 2))  # (., 5, k)
+            try:
+                BinvP[todo] = np.linalg.solve(Bt, np.swapaxes(p[todo], 1, 2))  # (., 5, k)
+            except np.linalg.LinAlgError:  # a shift lost to rounding (a huge Hessian): least squares
+                BinvP[todo] = np.linalg.pinv(Bt) @ np.swapaxes(p[todo], 1, 2)
             Kq = p[todo] @ BinvP[todo]
             lt, tau[todo] = _simplex_qp(gs[todo], 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls[todo] > 1e-9)
             lq[todo] = lt

@@ -61,8 +61,9 @@ def test_wedge_same_as_dense(wedge_file, rho, kappa):
 
 # (0, 1.5), (6, 1.5), (9, 1.5): the alternation alone stalled 1e-4 to 1.4e-3 below the dense run; the
 # joint Newton step of _ascend (now on planar faces too) reaches it
+# (10, 0.5): the SQP's model Hessian was singular to rounding there (numpy raised LinAlgError)
 # (3, 1.5): the alternating ascent alone (before the SQP) missed this maximum by 2.4e-2, even densely
-@pytest.mark.parametrize("index, rho", [(0, 0.5), (2, 1.5), (4, 1.5), (5, 1.5), (7, 0.5), (9, 0.5), (0, 1.5), (6, 1.5), (9, 1.5),
+@pytest.mark.parametrize("index, rho", [(0, 0.5), (2, 1.5), (4, 1.5), (5, 1.5), (7, 0.5), (9, 0.5), (0, 1.5), (6, 1.5), (9, 1.5), (10, 0.5),
                                         (3, 1.5)])
 def test_seeded_random_grasps_same_as_dense(index, rho):
     g = _seeded_grasp(index)
