@@ -208,16 +208,7 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     code, al, se, sl = D.code[f], D.alpha[f], D.spin_e[f], D.spin_l[f]
     beta, gam = (se * s) ** 2, (sl * s) ** 2
 
-    def value(x1, x2):
-        e1, e2 = b1 - s * x2, b2 + s * x1
-        return a0 + a1 * x1 + a2 * x2 - np.sqrt(np.maximum(al * (e1 * e1 + e2 * e2) + beta, gam))
-
-    bx1, bx2 = X[:, f, 0], X[:, f, 1]
-    best = value(bx1, bx2)
-    cands = [(0.0, 0.0)]  # the centre
-    tc = _circle_search(D, C, rho, grid, iters)  # the circle's local maximum and kinks
-    for j in range(tc.shape[-1]):
-        cands.append((rho * np.cos(tc[..., j]), rho * np.sin(tc[..., j])))
+    tc = _circle_search(D, C, rho, grid, iters)  # the circle's local maximum and kinks (N, mf, 4)
     # the unconstrained maximiser: y = b + s J x maximises L.y - F(|y|), L = J a / s
     ok = np.abs(s) > 1e-300
     ss = np.where(ok, s, 1.0)
@@ -233,13 +224,21 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     v1, v2 = tq * L1 / nLs - b1, tq * L2 / nLs - b2
     xs1, xs2 = v2 / ss, -v1 / ss  # x = J^T (y - b) / s
     inside = ok & below & (xs1 * xs1 + xs2 * xs2 <= rho * rho)
-    cands.append((np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)))
-    for x1, x2 in cands:
-        v = value(x1, x2)
-        better = v > best
-        best = np.where(better, v, best)
-        bx1 = np.where(better, x1, bx1)
-        bx2 = np.where(better, x2, bx2)
+    # every candidate at once (N, mf, 7): the linear part's maximiser, the centre, the circle's
+    # points, the unconstrained maximiser; the first best is kept
+    K1 = np.empty(tc.shape[:-1] + (7,))
+    K2 = np.empty_like(K1)
+    K1[..., 0], K2[..., 0] = X[:, f, 0], X[:, f, 1]
+    K1[..., 1] = K2[..., 1] = 0.0
+    K1[..., 2:6], K2[..., 2:6] = rho * np.cos(tc), rho * np.sin(tc)
+    K1[..., 6], K2[..., 6] = np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)
+    e1, e2 = b1[..., None] - s[..., None] * K2, b2[..., None] + s[..., None] * K1
+    V = a0[..., None] + a1[..., None] * K1 + a2[..., None] * K2 - np.sqrt(np.maximum(
+        al[:, None] * (e1 * e1 + e2 * e2) + beta[..., None], gam[..., None]))
+    j = np.argmax(V, axis=-1)[..., None]
+    best = np.take_along_axis(V, j, -1)[..., 0]
+    bx1 = np.take_along_axis(K1, j, -1)[..., 0]
+    bx2 = np.take_along_axis(K2, j, -1)[..., 0]
     G[:, f] = best
     X[:, f, 0] = bx1
     X[:, f, 1] = bx2
@@ -369,19 +368,19 @@ def _support_kkt(g: np.ndarray, Kr: np.ndarray, W: np.ndarray):
     """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean):
     lambda (N, k) (zero off the support) and tau (N,)."""
     N, k = g.shape
-    idx = np.arange(k)
+    Wf = W.astype(float)
     M = np.zeros((N, k + 1, k + 1))
-    M[:, :k, :k] = np.where(W[:, :, None] & W[:, None, :], Kr, 0.0)
-    M[:, idx, idx] = np.where(W, Kr[:, idx, idx], 1.0)
-    M[:, :k, k] = np.where(W, -1.0, 0.0)
-    M[:, k, :k] = np.where(W, 1.0, 0.0)
-    rhs = np.zeros((N, k + 1))
-    rhs[:, :k] = np.where(W, -g, 0.0)
-    rhs[:, k] = 1.0
+    M[:, :k, :k] = Kr * (Wf[:, :, None] * Wf[:, None, :])
+    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - Wf  # the identity off the support
+    M[:, :k, k] = -Wf
+    M[:, k, :k] = Wf
+    rhs = np.empty((N, k + 1, 1))
+    rhs[:, :k, 0] = -g * Wf
+    rhs[:, k, 0] = 1.0
     try:
-        sol = np.linalg.solve(M, rhs[..., None])[..., 0]
+        sol = np.linalg.solve(M, rhs)[..., 0]
     except np.linalg.LinAlgError:  # a singular support: least squares
-        sol = np.einsum("nij,nj->ni", np.linalg.pinv(M), rhs)
+        sol = (np.linalg.pinv(M) @ rhs)[..., 0]
     return sol[:, :k], sol[:, k]
 
 
