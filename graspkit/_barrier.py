@@ -89,11 +89,23 @@ def _tangent_basis(u: np.ndarray) -> np.ndarray:
     v = u.copy()
     v[k] += np.copysign(1.0, u[k])  # Householder vector mapping u to -+e_k
     H = np.eye(w) - np.outer(v, v) * (2.0 / (v @ v))
-    return np.delete(H, k, axis=1)
+    return H[:, _others(w, k)]
+
+
+_OTHERS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _others(w: int, k: int) -> np.ndarray:
+    """The indices 0..w-1 except k (the columns kept by :func:`_tangent_basis`), cached."""
+    hit = _OTHERS.get((w, k))
+    if hit is None:
+        hit = _OTHERS[(w, k)] = np.delete(np.arange(w), k)
+    return hit
 
 
 def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15):
     w = u.shape[0]
+    f0 = None  # the objective at (u, t): carried over from the accepted trial point
     for _ in range(max_iter):
         grad, hess = pb.derivatives(u, t, tau)
         if sphere:
@@ -114,7 +126,8 @@ def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15):
         decrement = float(g @ d)
         if decrement <= tol * max(1.0, tau):
             break
-        f0 = pb.objective(u, t, tau)
+        if f0 is None:
+            f0 = pb.objective(u, t, tau)
         step = 1.0
         while step > 1e-20:
             if sphere:
@@ -134,7 +147,7 @@ def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15):
             break
         if step <= 1e-20:
             break
-        u, t = un, tn
+        u, t, f0 = un, tn, fn
     return u, t
 
 
