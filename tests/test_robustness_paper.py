@@ -175,18 +175,24 @@ def test_rho_s_direct_agrees(wedge_file, bisection):
 
 def test_paper_zeta_at_rho_s_and_bracket(wedge_file, bisection):
     # "The algorithm terminates at rho_1 = 2.4999 and rho_2 = 2.5000 ... rho^s = 2.5000, for which
-    # zeta* = -0.0002e-2": rho_1, rho_2 reproduce; the zeta* there is -0.000077e-2 (zeta* is almost
-    # linear near 2.5 with slope 2.37e-2 per mm, and rho^s = 2.49997), so the printed -0.0002e-2
-    # is again a maximum found short.
+    # zeta* = -0.0002e-2": rho_1, rho_2 reproduce; the zeta* there is -0.0000714e-2, not -0.0002e-2.
+    # Independent check: zeta* is linear below 2.5 -- zeta*(2.5 - h) / h = -2.3474e-2 at h = 0.1, -2.3413e-2 from h = 1e-3
+    # down to 3e-5 -- and the bisection's rho^s is 2.4999695, so zeta* = -2.3413e-2 x 3.05e-5 = -7.14e-7; the
+    # printed -0.0002e-2 is again a maximum found short.  (graspkit's earlier Algorithm 1 stopped at
+    # -7.7e-7 on this nearly flat ridge; the value now found is attained, recomputed below.)
     r1, r2 = bisection.bracket
     assert r1 == pytest.approx(2.4999, abs=5e-5) and r2 == pytest.approx(2.5000, abs=5e-5)
-    z = zeta_star(wedge_file, bisection.rho_s).zeta_star
-    assert z * 1e2 == pytest.approx(-0.000077, abs=2e-6)
+    res = zeta_star(wedge_file, bisection.rho_s)
+    z = res.zeta_star
+    slope = zeta_star(wedge_file, 2.499).zeta_star / 1e-3
+    assert slope == pytest.approx(-2.3413e-2, abs=1e-6)
+    assert z == pytest.approx(slope * (2.5 - bisection.rho_s), rel=1e-3)
+    assert z * 1e2 == pytest.approx(-0.0000714, abs=1e-7)
+    assert attained_zeta(wedge_file.grasp, res.motion, res.worst_contacts).min() == pytest.approx(z, abs=1e-12)
 
 
 def test_example2_pipe_rho0_and_regions():
-    # Example 2: zeta*(0) = -1.4525e-1 (force-closure) -- reproduced.  (Regions of radius > 0 on
-    # the pipe's cylinders and torus are not supported yet: refused with a clear error.)
+    # Example 2: zeta*(0) = -1.4525e-1 (force-closure) -- reproduced.
     gf = load_grasp_file(EXAMPLES / "pipe.yaml")
     res = zeta_star(gf, 0.0)
     assert res.zeta_star == pytest.approx(-1.4525e-1, abs=5e-6)
