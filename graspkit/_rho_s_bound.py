@@ -203,7 +203,7 @@ class _Cones:
 
 
 def _cone_terms(s: np.ndarray, ds: np.ndarray | None, cones: _Cones):
-    """Barrier pieces at ``s`` (N, M): gradient (N, M), diagonal Hessian weights (N, M), low-rank vectors
+    r"""Barrier pieces at ``s`` (N, M): gradient (N, M), diagonal Hessian weights (N, M), low-rank vectors
     of the Hessian in s-space (list of (rows, vectors)), the value, feasibility, and -- given ``ds`` -- the
     dual point :math:`-\nabla\phi - \nabla^2\phi\,ds` (N, M) with its cone membership."""
     N, M = s.shape

@@ -67,15 +67,29 @@ Search over the sphere
    When the best candidate does not converge, the local solves are restarted once from convex
    solutions centred to ``retry_tau``.
 5. Final: ``v`` is re-solved at the refined directions by the convex method (warm started), to
-   ``tau_min``.  Nothing is random.
+   ``tau_min``.
+6. Degenerate and stalled minima (:func:`_polished`).  (a) For each pair of hard contacts, rotations
+   about an axis through both (:func:`pair_axis_starts`: directions near their chord, solved by
+   :func:`graspkit._rho_s_bound.axis_v` with both held on the axis, an SOCP with an interior; pairs whose
+   closed-form bound over the whole swing cap exceeds the best value are skipped); those within
+   ``axis_slack`` of the best value are polished by :func:`polish_axis` (SLSQP over the offsets, the axis
+   being the line through the two moved contacts, so they stay at the apex exactly).  (b) When the
+   joint solve of the best candidate did not converge, :func:`polish` (SLSQP on the full problem with the
+   smooth form of the cones) from it.  Each polished direction is re-solved by :func:`attained_v` (the
+   barrier, and ``axis_v`` for the contacts found on the axis) and kept only when its point has every
+   ``zeta_i >= -1e-12`` recomputed at the explicit positions.  Nothing is random.
 
 Global optimality is not certified: the result is the best local minimum reached from the sample.
 Every returned value is an upper bound of :math:`\rho^s` attained by an explicit consistent motion
 and contact placement (checked by the caller).  Against a search 10 times denser (4000 + 240 per
 circle, 12 local solves) on 15 random force-closure grasps of 3-7 contacts of all four models, the
-defaults agreed to 1e-7 on 13; on the 2 others the local solve of the best candidate did not
-converge (degenerate directions) and ``SearchResult.refined`` is False -- the caller
-(:func:`graspkit.robustness.rho_s`) then also runs Brent's method and keeps the smaller value.
+defaults without step 6 agreed to 1e-7 on 13; on the 2 others (grasps 17 and 23 of
+:func:`graspkit.testing.seeded_planar_face_grasp`) the local solve of the best candidate did not converge
+and both were wrong: 1.598 and 0.73759 against the certified brackets [0.747759, 0.747827] (a rotation about
+an axis through two moved hard contacts, which no strictly feasible point attains) and [0.716935,
+0.716979] of :func:`graspkit._rho_s_bound.certify`.  Step 6 reaches 0.747821 and 0.716972 (refined) and
+changes none of the 13 others.  When ``SearchResult.refined`` is False the caller
+(:func:`graspkit.robustness.rho_s`) also runs Brent's method and keeps the smaller value.
 """
 
 from __future__ import annotations
@@ -86,7 +100,8 @@ import numpy as np
 
 from ._wrench_sets import _sphere_points
 
-__all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult"]
+__all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult", "polish",
+           "polish_axis", "pair_axis_starts", "attained_v"]
 
 E_BALL = 1e3
 
@@ -848,9 +863,12 @@ def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
 
 def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: int = 48, n_local: int = 4, neighbours: int = 8,
            coarse_tau: float = 1e-4, tau_min: float = 1e-12, refine_iter: int = 200, coarse_iter: int = 400,
-           tau0: float = 0.01, retry_tau: float = 1e-8) -> SearchResult:
+           tau0: float = 0.01, retry_tau: float = 1e-8, polish_starts: bool = True,
+           axis_slack: float = 0.25) -> SearchResult:
     """min over phi in S^2 of v(phi) below the scaled ``cap``: sample, refine the best local minima,
-    re-solve the convex problem at the refined directions that can still be the best."""
+    re-solve the convex problem at the refined directions that can still be the best; then (unless
+    ``polish_starts`` is False) the degenerate axis candidates and the polish of step 6 (module
+    docstring)."""
     P = np.vstack([fibonacci_sphere(samples), normal_circles(D, circle_points)])
     lb = relaxed_lower_bound(D, P)
     keep = lb <= cap * (1 + 1e-9)  # the others are certainly infeasible below the cap
@@ -886,8 +904,220 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     order = np.argsort(final.v)
     j = int(order[0])
     L = D.L
-    phi = final.phi[j]
-    eps = final.eps[j] * L - _cross(phi, D.c)  # back to the original frame origin
     cands = [(final.phi[i].copy(), float(final.v[i] * L)) for i in order if np.isfinite(final.v[i])]
-    return SearchResult(float(final.v[j] * L), phi.copy(), eps, final.x[j] * L, float(final.gap[j] * L), cands,
-                        solves, its, bool(finished[keep][j]), float(final.relax[j]))
+    best = (float(final.v[j]), final.phi[j].copy(), final.eps[j], final.x[j], float(final.gap[j]),
+            bool(finished[keep][j]), float(final.relax[j]))
+    if polish_starts and np.isfinite(best[0]):
+        best, more, n_more = _polished(D, cap, best, tau_min, axis_slack)
+        solves += n_more
+        cands = sorted(cands + [(p_, v_ * L) for p_, v_ in more], key=lambda c_: c_[1])
+    v, phi, e, x, gap, refined, relax = best
+    eps = e * L - _cross(phi, D.c)  # back to the original frame origin
+    return SearchResult(float(v * L), phi.copy(), eps, x * L, float(gap * L), cands, solves, its, refined, relax)
+
+
+def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_slack: float):
+    """Step 6 of :func:`search`: the degenerate axis candidates of :func:`pair_axis_starts` (those
+    within ``axis_slack`` of the best value) polished by :func:`polish_axis`, and, when the best
+    candidate's joint solve did not converge, a :func:`polish` of it; each polished direction is
+    re-solved by :func:`attained_v` (with the contacts found on the axis).  Returns the best of
+    ``best`` and the attained results (same tuple layout), the new ``(phi, v)`` candidates (scaled)
+    and the number of SOCPs."""
+    starts, solves = pair_axis_starts(D, cap, best[0])
+    phis, axes, ok = [], [], []
+    for v, p, e, x, S in starts:
+        if v <= best[0] * (1 + axis_slack):
+            ph, conv = polish_axis(D, S, x, v)
+            phis.append(ph)
+            axes.append(S)
+            ok.append(conv)
+    if not best[5]:
+        ph, e, x, conv = polish(D, best[1], best[2], best[3], best[0])
+        phis.append(ph)
+        axes.append(_axis_hits(D, ph, e, x))
+        ok.append(conv)
+    if not phis:
+        return best, [], solves
+    P = np.array(phis)
+    val, E, X, gap = attained_v(D, P, cap, tau_min, np.array(axes))
+    solves += 2 * len(P)
+    more = [(P[k].copy(), float(val[k])) for k in range(len(P)) if np.isfinite(val[k])]
+    k = int(np.argmin(val))
+    if val[k] < best[0]:
+        best = (float(val[k]), P[k].copy(), E[k], X[k], float(gap[k]), ok[k], 0.0)
+    return best, more, solves
+
+
+# ----------------------------------------------------------------------------- polish and axis candidates
+
+
+def _smooth_cones(D: StructuralData, phi0: np.ndarray, B: np.ndarray):
+    r"""The constraints of the joint problem at ``phi = phi0 + B w`` as smooth functions of
+    ``z = (epsilon, w, t, x)`` (scaled frame), all ``>= 0``: :math:`d_n`,
+    :math:`d_n^2 - \mu^2(d_o^2 + d_t^2) - (\mu_s d_s)^2` (with :math:`d_n \ge 0` the cone of eqs. 12-14,
+    smooth also at its apex :math:`\delta_i = 0`, where the barrier form has no interior), the soft linear
+    torsion pair :math:`d_n \mp \mu_s d_s` and :math:`t^2 - \|x_i\|^2`."""
+    m = D.m
+    s = D.spin_lin
+
+    def cons(z):
+        eps, w, t, x = z[0:3], z[3:5], z[5], z[6:].reshape(m, 2)
+        phi = phi0 + B @ w
+        r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
+        delta = eps + _cross(phi[None], r)
+        dn, do, dt, ds = (delta * D.n).sum(1), (delta * D.o).sum(1), (delta * D.t).sum(1), D.n @ phi
+        out = [dn - np.sqrt(D.mu**2 * (do * do + dt * dt) + (D.soc_mu_s * ds) ** 2 + 1e-300), t * t - (x * x).sum(1)]
+        if s.any():
+            out += [dn[s] - D.lin_mu_s[s] * ds[s], dn[s] + D.lin_mu_s[s] * ds[s]]
+        return np.concatenate(out)
+
+    return cons
+
+
+def polish(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, t: float, *, max_iter: int = 100):
+    """A local solve (scipy SLSQP) of the full problem min t s.t. zeta_i(u, x_i) >= 0, ||x_i|| <= t over
+    ``(epsilon, phi, t, x)`` from one point (scaled frame, unit ``phi``), with the smooth constraints of
+    :func:`_smooth_cones` -- which, unlike the barrier, reach degenerate minima (contacts at the apex
+    of their cone, on the rotation axis).  Returns the unit direction, ``(eps, x)`` for it (not
+    necessarily feasible: the caller re-solves at the direction) and whether SLSQP converged."""
+    from scipy.optimize import minimize
+
+    B = tangent_basis(phi[None])[0]
+    z0 = np.concatenate([eps, np.zeros(2), [t], x.ravel()])
+    c = np.zeros_like(z0)
+    c[5] = 1.0
+    res = minimize(lambda z: z[5], z0, jac=lambda z: c, method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": _smooth_cones(D, phi, B)}],
+                   options={"maxiter": max_iter, "ftol": 1e-14})
+    z = res.x
+    p = phi + B @ z[3:5]
+    nrm = float(np.linalg.norm(p))
+    return p / nrm, z[0:3] / nrm, z[6:].reshape(D.m, 2), bool(res.success)
+
+
+def _hard(D: StructuralData) -> np.ndarray:
+    return (D.mu > 0) & (D.soc_mu_s == 0) & ~D.spin_lin
+
+
+def attained_v(D: StructuralData, phi: np.ndarray, cap: float, tau_min: float, axis: np.ndarray | None = None,
+               ztol: float = 1e-12):
+    """v at the unit directions ``phi`` (K, 3) by the barrier (kept where it is exact, ``relax = 0``)
+    and, where ``axis`` (K, m) marks hard contacts, by :func:`graspkit._rho_s_bound.axis_v` with those
+    contacts held on the rotation axis; a value is kept only when its point has every
+    ``zeta_i >= -ztol`` recomputed explicitly (it is then ``max_i ||x_i||``).  Returns
+    ``(value, eps, x, gap)`` (K,), (K, 3), (K, m, 2), (K,), ``inf`` where nothing is attained."""
+    from . import _rho_s_bound as bd
+
+    K = len(phi)
+    val, E, X, gap = np.full(K, np.inf), np.zeros((K, 3)), np.zeros((K, D.m, 2)), np.zeros(K)
+
+    def take(j, t, e, x, gp):
+        fin = np.isfinite(t)
+        if not fin.any():
+            return
+        z = bd.zeta_scaled(D, e[fin], phi[j][fin], x[fin])
+        ok = np.flatnonzero(fin)[z.min(1) >= -ztol]
+        tt = np.hypot(x[ok, :, 0], x[ok, :, 1]).max(1)
+        jj = j[ok]
+        better = tt < val[jj]
+        jj, ok, tt = jj[better], ok[better], tt[better]
+        val[jj], E[jj], X[jj], gap[jj] = tt, e[ok], x[ok], gp[ok]
+
+    sol = solve_v(D, phi, cap, tau_min=tau_min)
+    exact = sol.relax == 0
+    take(np.arange(K)[exact], np.where(exact, sol.v, np.inf)[exact], sol.eps[exact], sol.x[exact], sol.gap[exact])
+    if axis is not None:
+        for pat in np.unique(axis[axis.any(1)], axis=0):
+            j = np.flatnonzero((axis == pat).all(1))
+            t, e, x = bd.axis_v(D, phi[j], pat, cap)
+            take(j, t, e, x, np.full(len(j), 2e-9))
+    return val, E, X, gap
+
+
+def _axis_hits(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """Hard contacts whose motion delta_i vanishes (``< tol``, scaled) at a point: (m,) bool."""
+    r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
+    return (np.linalg.norm(eps + _cross(phi[None], r), axis=1) < tol) & _hard(D)
+
+
+def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, ring: int = 8):
+    """Degenerate candidates: for each pair of hard contacts, rotations about an axis through both
+    (their nominal chord ``R0_i - R0_j`` and a ring of ``ring`` directions around it at an angle of
+    half the chord's swing ``asin(2 b / |R0_i - R0_j|)`` (``b = best``, else ``cap``), at most 0.1),
+    solved by ``axis_v`` with both held on the axis.  A pair is skipped when the closed-form bound
+    :func:`graspkit._rho_s_bound.cap_screen` over the whole swing cap (every axis through both discs of
+    radius ``b``) exceeds ``best``: no such motion can beat it.  Returns for each remaining pair its best
+    attained ``(value, phi, eps, x, mask)`` (scaled), and the number of SOCPs."""
+    from . import _rho_s_bound as bd
+
+    b_ = cap if best is None or not np.isfinite(best) else best
+
+    H = np.flatnonzero(_hard(D))
+    out, solves = [], 0
+    for a in range(len(H)):
+        for b in range(a + 1, len(H)):
+            i, j = H[a], H[b]
+            d = D.R0[i] - D.R0[j]
+            nd = float(np.linalg.norm(d))
+            if nd < 1e-9:
+                continue
+            p0 = d / nd
+            swing = np.arcsin(min(1.0, 2 * b_ / nd))
+            if best is not None and 2 * b_ < nd:
+                if bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
+                    continue
+            h = min(0.1, 0.5 * swing)
+            Bs = tangent_basis(p0[None])[0]
+            th = np.arange(ring) * (2 * np.pi / ring)
+            P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
+            P /= np.linalg.norm(P, axis=1, keepdims=True)
+            S = np.zeros(D.m, dtype=bool)
+            S[[i, j]] = True
+            t, e, x = bd.axis_v(D, P, S, cap)
+            solves += len(P)
+            fin = np.isfinite(t)
+            if fin.any():
+                z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
+                t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
+            k = int(np.argmin(t))
+            if np.isfinite(t[k]):
+                out.append((float(t[k]), P[k], e[k], x[k], S))
+    return out, solves
+
+
+def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, max_iter: int = 100):
+    r"""A local solve (SLSQP) over the motions that keep the two hard contacts ``S`` (bool (m,)) on the
+    rotation axis: with :math:`r_i = R_{0i} + X_i` the axis is the line through :math:`r_i, r_j`,
+    :math:`\varphi = r_i - r_j`, :math:`\varepsilon = -\varphi\times r_i` (so :math:`\delta_i = \delta_j = 0`
+    identically), and the variables are ``(t, x)``; the other contacts keep the smooth cone constraints
+    of :func:`_smooth_cones`.  Returns the unit direction and whether SLSQP converged."""
+    from scipy.optimize import minimize
+
+    m = D.m
+    i, j = np.flatnonzero(S)
+    F = ~S
+    s = D.spin_lin & F
+
+    def motion(z):
+        x = z[1:].reshape(m, 2)
+        r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
+        phi = r[i] - r[j]
+        return phi, -np.cross(phi, r[i]), r, x
+
+    def cons(z):
+        phi, eps, r, x = motion(z)
+        delta = eps + _cross(phi[None], r)
+        dn, do, dt, ds = (delta * D.n).sum(1), (delta * D.o).sum(1), (delta * D.t).sum(1), D.n @ phi
+        zeta = dn - np.sqrt(D.mu**2 * (do * do + dt * dt) + (D.soc_mu_s * ds) ** 2 + 1e-300)
+        out = [zeta[F], z[0] ** 2 - (x * x).sum(1)]
+        if s.any():
+            out += [dn[s] - D.lin_mu_s[s] * ds[s], dn[s] + D.lin_mu_s[s] * ds[s]]
+        return np.concatenate(out)
+
+    z0 = np.concatenate([[t], x.ravel()])
+    c = np.zeros_like(z0)
+    c[0] = 1.0
+    res = minimize(lambda z: z[0], z0, jac=lambda z: c, method="SLSQP", constraints=[{"type": "ineq", "fun": cons}],
+                   options={"maxiter": max_iter, "ftol": 1e-14})
+    phi = motion(res.x)[0]
+    return phi / np.linalg.norm(phi), bool(res.success)

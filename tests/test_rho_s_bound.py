@@ -264,7 +264,7 @@ def test_random_grasp_bracket(index):
 
 
 def test_grasp17_degenerate_minimum():
-    # The default search returns 1.598 and the dense one 1.3885; the true minimum is a degenerate motion:
+    # The search without its step 6 returns 1.598 and the dense one 1.3885; the true minimum is a degenerate motion:
     # a rotation about an axis through two moved hard contacts (delta_i = 0, zeta_i = 0 exactly), which no
     # strictly feasible point attains, so both structural searches miss it.  The bracket closes on it.
     g = seeded_planar_face_grasp(17)
@@ -273,7 +273,7 @@ def test_grasp17_degenerate_minimum():
     rtol = 5e-2
     res = bd.certify(D, cap, rtol=rtol)
     assert res.converged and res.upper - res.lower <= rtol * res.upper
-    assert res.upper <= 0.7593 < DENSE[17] < st.search(D, cap).value
+    assert res.upper <= 0.7593 < DENSE[17] < st.search(D, cap, polish_starts=False).value  # without step 6
     _check_attained(g, P, res)
     # Clarabel at the returned direction, from the definitions: v(phi) lies in the bracket
     v_ref = v_clarabel_scaled(D, res.phi, cap) * D.L
@@ -294,3 +294,25 @@ def test_axis_motion_is_attained():
     assert t[0] * D.L == pytest.approx(v_clarabel_scaled(D, phi[0], 10.0 / D.L) * D.L, abs=1e-6)
     z = bd.zeta_scaled(D, e, phi, x)[0]
     assert np.abs(z[S]).max() <= 1e-12 and z.min() >= -1e-12
+
+
+# the certified brackets of H3's branch and bound (bd.certify(D, cap, rtol=1e-4), original units)
+BRACKETS = {17: (0.7477587461810016, 0.7478274226309094), 23: (0.716934586327863, 0.7169787583007592)}
+
+
+@pytest.mark.parametrize("index", sorted(BRACKETS))
+def test_default_search_reaches_the_certified_bracket(index):
+    # Grasp 17: the minimum keeps two hard contacts on the rotation axis (the search's pair-axis
+    # candidates, polished with both held on the axis); grasp 23: the joint local solve of the best
+    # candidate stalls at 0.73759 and the SLSQP polish finishes it.  The default search lands in the
+    # bracket (to its rtol 1e-4) with an attained value (zeta_i >= 0 recomputed at explicit positions).
+    g = seeded_planar_face_grasp(index)
+    P, D = _data(g)
+    res = st.search(D, 1.05 * 10.0 / D.L)
+    lo, hi = BRACKETS[index]
+    assert lo - 1e-4 * hi <= res.value <= hi + 1e-4 * hi, res.value
+    assert res.refined
+    u = np.concatenate([res.eps, res.phi])
+    pos = P.r0 + res.x[:, 0:1] * P.o + res.x[:, 1:2] * P.t
+    assert np.hypot(res.x[:, 0], res.x[:, 1]).max() <= res.value * (1 + 1e-12)
+    assert attained_zeta(g, u, pos).min() >= -1e-12 * np.linalg.norm(u) * P.scale

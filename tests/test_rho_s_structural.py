@@ -278,3 +278,17 @@ def test_algorithm1_seeded_by_structural_motion_on_the_same_grasp():
     assert d.max() <= 2.92 * (1 + 1e-12)
     # and below rho^s it is force-closure
     assert zeta_star(g, 2.85).force_closure
+
+
+def test_degenerate_minimum_found_by_the_default_search():
+    # Seeded grasp 17 (a frictionless and three hard contacts): the minimum keeps two moved hard contacts
+    # on the rotation axis (delta_i = 0, the apex of their cones), where the barrier has no strictly
+    # feasible point; the branch and bound of graspkit._rho_s_bound brackets it in [0.747759, 0.747827]
+    # (tests/test_rho_s_bound.py).  The direct method now lands there (before: 1.598), attained.
+    g = _seeded_grasp(17)
+    r = rho_s(g, upper=10.0)
+    assert r.method == "direct" and not r.note
+    assert 0.747759 - 1e-4 <= r.rho_s <= 0.747827 + 1e-4
+    d = np.linalg.norm(r.worst_contacts - np.array([c.position for c in g.contacts]), axis=1)
+    assert d.max() <= r.rho_s * (1 + 1e-12)
+    assert zeta_definition(g, r.motion, r.worst_contacts).min() >= -1e-9
