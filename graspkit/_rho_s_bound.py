@@ -657,7 +657,7 @@ def zeta_scaled(D: st.StructuralData, eps: np.ndarray, phi: np.ndarray, x: np.nd
 
 
 def axis_v(D: st.StructuralData, phi: np.ndarray, S: np.ndarray, cap: float, *, gap_tol: float = 1e-9,
-           max_iter: int = 300):
+           max_iter: int = 300, stop_at: float = np.inf):
     r"""v at unit directions ``phi`` (N, 3) restricted to motions that keep the contacts ``S`` (bool (m,),
     hard contacts) exactly on the rotation axis, :math:`\delta_i = 0` (so :math:`\zeta_i = 0`).
 
@@ -667,7 +667,8 @@ def axis_v(D: st.StructuralData, phi: np.ndarray, S: np.ndarray, cap: float, *, 
     :math:`M_i = B^T[\varphi\times o_i, \varphi\times t_i]` (``det = phi.n_i``): affine in ``q``.  What is
     left is an SOCP in ``(q, t, x_j)``, ``j`` not in ``S``, which has an interior where the full problem
     has none (the degenerate directions of :mod:`_rho_s_structural`); solved by phase 1 and 2 as in
-    :func:`exact_v`.  Returns ``(t, eps, x)``: attained values (``inf`` where phase 1 found no point)."""
+    :func:`exact_v`.  Phase 2 stops early where its lower bound reaches ``stop_at`` (scaled).  Returns
+    ``(t, eps, x)``: attained values (``inf`` where phase 1 found no point)."""
     import dataclasses
 
     N, m = len(phi), D.m
@@ -737,7 +738,7 @@ def axis_v(D: st.StructuralData, phi: np.ndarray, S: np.ndarray, cap: float, *, 
     rad = np.concatenate([np.hypot(xf[..., 0], xf[..., 1]), np.hypot(xs[..., 0], xs[..., 1])], axis=1).max(1)
     z[:, 2] = rad - p1.primal[idx] + 1e-12
     p2 = _barrier_solve(A2[idx], b2[idx], cones2, 2, z, np.maximum(-p1.primal[idx], 1e-12) / cones2.nu,
-                        np.full(len(idx), gap_tol), np.full(len(idx), np.inf), np.full(len(idx), -np.inf),
+                        np.full(len(idx), gap_tol), np.full(len(idx), stop_at), np.full(len(idx), -np.inf),
                         max_iter=max_iter)
     q = p2.z[:, 0:2]
     e_out[idx] = np.einsum("nkj,nj->nk", B[idx], q)

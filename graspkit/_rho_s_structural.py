@@ -79,6 +79,13 @@ Search over the sphere
    barrier, and ``axis_v`` for the contacts found on the axis) and kept only when its point has every
    ``zeta_i >= -1e-12`` recomputed at the explicit positions.  Nothing is random.
 
+   Such minima are needles: on grasp 17 (below) v is 0.748 at the minimiser and above 3.8 at every sample
+   direction within the swing cap of the pair, so no screen on the sample can decide which pairs to try;
+   every pair not excluded by the certified closed-form bound costs one batched axis SOCP (9 directions,
+   at most 60 Newton steps a phase, stopped once its bound passes ``(1 + axis_slack)`` times the best
+   value).  Measured (bench/bench_rho_s_bound.py --step6): the wedge about 1.1x (one pair, infeasible
+   axis), random grasps of up to 5 hard contacts 1.1-1.6x the search without step 6.
+
 Global optimality is not certified: the result is the best local minimum reached from the sample.
 Every returned value is an upper bound of :math:`\rho^s` attained by an explicit consistent motion
 and contact placement (checked by the caller).  Against a search 10 times denser (4000 + 240 per
@@ -923,7 +930,7 @@ def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_s
     re-solved by :func:`attained_v` (with the contacts found on the axis).  Returns the best of
     ``best`` and the attained results (same tuple layout), the new ``(phi, v)`` candidates (scaled)
     and the number of SOCPs."""
-    starts, solves = pair_axis_starts(D, cap, best[0])
+    starts, solves = pair_axis_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack))
     phis, axes, ok = [], [], []
     for v, p, e, x, S in starts:
         if v <= best[0] * (1 + axis_slack):
@@ -1040,13 +1047,16 @@ def _axis_hits(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarra
     return (np.linalg.norm(eps + _cross(phi[None], r), axis=1) < tol) & _hard(D)
 
 
-def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, ring: int = 8):
+def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, ring: int = 8, start_gap: float = 1e-3,
+                     start_iter: int = 60, stop_at: float = np.inf):
     """Degenerate candidates: for each pair of hard contacts, rotations about an axis through both
     (their nominal chord ``R0_i - R0_j`` and a ring of ``ring`` directions around it at an angle of
     half the chord's swing ``asin(2 b / |R0_i - R0_j|)`` (``b = best``, else ``cap``), at most 0.1),
     solved by ``axis_v`` with both held on the axis.  A pair is skipped when the closed-form bound
     :func:`graspkit._rho_s_bound.cap_screen` over the whole swing cap (every axis through both discs of
-    radius ``b``) exceeds ``best``: no such motion can beat it.  Returns for each remaining pair its best
+    radius ``b``) exceeds ``best``: no such motion can beat it.  The SOCPs are solved to a gap of
+    ``start_gap * b`` or ``start_iter`` Newton steps per phase, or until their lower bound reaches
+    ``stop_at``, only (they are starts of :func:`polish_axis`).  Returns for each remaining pair its best
     attained ``(value, phi, eps, x, mask)`` (scaled), and the number of SOCPs."""
     from . import _rho_s_bound as bd
 
@@ -1073,7 +1083,7 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
             P /= np.linalg.norm(P, axis=1, keepdims=True)
             S = np.zeros(D.m, dtype=bool)
             S[[i, j]] = True
-            t, e, x = bd.axis_v(D, P, S, cap)
+            t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
             solves += len(P)
             fin = np.isfinite(t)
             if fin.any():
