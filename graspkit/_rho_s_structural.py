@@ -943,9 +943,11 @@ def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_s
         phis.append(ph)
         axes.append(_axis_hits(D, ph, e, x))
         ok.append(conv)
-    if not phis:
+    good = [k for k, p_ in enumerate(phis) if np.isfinite(p_).all()]
+    if not good:
         return best, [], solves
-    P = np.array(phis)
+    P = np.array([phis[k] for k in good])
+    axes, ok = [axes[k] for k in good], [ok[k] for k in good]
     val, E, X, gap = attained_v(D, P, cap, tau_min, np.array(axes))
     solves += 2 * len(P)
     more = [(P[k].copy(), float(val[k])) for k in range(len(P)) if np.isfinite(val[k])]
