@@ -3,8 +3,8 @@ the public API and the command line.
 
 The bracket's own soundness (cap bounds against brute force and Clarabel) is tested in
 tests/test_rho_s_bound.py; here: the wedge's exact rho^s = 2.5 (paper 003, Example 1, Table 1) lies in
-the certified bracket; on a degenerate grasp the search misses (seeded grasp 17: the minimum keeps two
-hard contacts on the rotation axis) ``certify`` returns the lower, attained value; errors.
+the certified bracket; on a degenerate grasp (seeded grasp 17: the minimum keeps two hard contacts on
+the rotation axis) the bracket holds the attained value; errors.
 """
 
 from __future__ import annotations
@@ -46,10 +46,10 @@ def test_wedge_bracket_contains_the_exact_value():
     assert np.isnan(plain.lower_bound) and not plain.certified and "lower_bound" not in plain.to_dict()
 
 
-def test_degenerate_minimum_found_by_the_branch_and_bound():
-    # seeded grasp 17: the structural search returns 1.598 (a 10x denser one 1.3885); the minimum is a
-    # rotation about an axis through two moved hard contacts (zeta_i = 0 there, no strictly feasible
-    # point), bracketed in [0.74776, 0.74783] by tests/test_rho_s_bound.py at rtol 1e-4
+def test_degenerate_minimum_certified():
+    # seeded grasp 17: the minimum is a rotation about an axis through two moved hard contacts (zeta_i = 0
+    # there, no strictly feasible point), bracketed in [0.74776, 0.74783] by tests/test_rho_s_bound.py at
+    # rtol 1e-4 (the structural search without its pair-axis step returns 1.598, a 10x denser one 1.3885)
     g = seeded_planar_face_grasp(17)
     res = rho_s(g, upper=10.0, certify=5e-2)
     assert res.certified and res.lower_bound <= 0.74783 and 0.74776 - 1e-6 <= res.rho_s <= 0.7593
