@@ -488,6 +488,20 @@ def _shared_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, warm
     return A, b, cones, 5, z0, tau0
 
 
+def _rotation_rows(D: st.StructuralData, c: np.ndarray, n: int):
+    """The sliding velocity and spin at every contact for the rotation directions ``c`` (N, 3), affine in
+    z = (eps (3), theta, x_1..x_m): delta_i = eps + c x (R0_i + X_i x_i) = dcoef_i z + d0_i and
+    d_s = c.n_i = scoef_i z + s0_i (no z term)."""
+    N, m = len(c), D.m
+    dcoef = np.zeros((N, m, 3, n))
+    dcoef[..., 0:3] = np.eye(3)
+    co, ct = st._cross(c[:, None, :], D.o[None]), st._cross(c[:, None, :], D.t[None])
+    for i in range(m):
+        dcoef[:, i, :, 4 + 2 * i] = co[:, i]
+        dcoef[:, i, :, 5 + 2 * i] = ct[:, i]
+    return dcoef, st._cross(c[:, None, :], D.R0[None]), np.zeros((N, m, n)), c @ D.n.T
+
+
 def _lipschitz_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, warm=None):
     """The Lipschitz relaxation (module docstring): z = (eps (3), t, x_1..x_m); rows: contact 4-cones
     with d_n raised by K beta (|R0_i| + t) + K^s beta, the 3-cones (t, x_i), the soft linear pairs raised
@@ -495,15 +509,7 @@ def _lipschitz_problem(D: st.StructuralData, c: np.ndarray, alpha: np.ndarray, w
     N, m = len(c), D.m
     n = 4 + 2 * m
     beta = 2 * np.sin(alpha / 2)
-    dcoef = np.zeros((N, m, 3, n))
-    dcoef[..., 0:3] = np.eye(3)
-    co, ct = st._cross(c[:, None, :], D.o[None]), st._cross(c[:, None, :], D.t[None])
-    for i in range(m):
-        dcoef[:, i, :, 4 + 2 * i] = co[:, i]
-        dcoef[:, i, :, 5 + 2 * i] = ct[:, i]
-    d0 = st._cross(c[:, None, :], D.R0[None])
-    scoef = np.zeros((N, m, n))
-    s0 = c @ D.n.T
+    dcoef, d0, scoef, s0 = _rotation_rows(D, c, n)
     R = np.linalg.norm(D.R0, axis=1)
     K = np.sqrt(1 + D.mu**2)
     head_coef = np.zeros((N, m, n))
@@ -549,15 +555,7 @@ def _exact_rows(D: st.StructuralData, c: np.ndarray, phase1: bool, T: float):
     d_n (min sigma: sigma < 0 is a strictly feasible point) and the 3-cones are (T, x_i)."""
     N, m = len(c), D.m
     n = 4 + 2 * m
-    dcoef = np.zeros((N, m, 3, n))
-    dcoef[..., 0:3] = np.eye(3)
-    co, ct = st._cross(c[:, None, :], D.o[None]), st._cross(c[:, None, :], D.t[None])
-    for i in range(m):
-        dcoef[:, i, :, 4 + 2 * i] = co[:, i]
-        dcoef[:, i, :, 5 + 2 * i] = ct[:, i]
-    d0 = st._cross(c[:, None, :], D.R0[None])
-    scoef = np.zeros((N, m, n))
-    s0 = c @ D.n.T
+    dcoef, d0, scoef, s0 = _rotation_rows(D, c, n)
     hc = np.zeros((N, m, n))
     hc[..., 3] = 1.0 if phase1 else 0.0
     h0 = np.zeros((N, m))
