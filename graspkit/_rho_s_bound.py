@@ -235,9 +235,10 @@ def _cone_terms(s: np.ndarray, ds: np.ndarray | None, cones: _Cones):
         if ds is not None:
             dblk = ds[:, start:start + k * d].reshape(N, k, d)
             u = 2.0 * Js / qs[..., None]
-            Hd = w * dblk + u * (u * dblk).sum(-1, keepdims=True)
-            lb = -g - Hd
-            nt = np.sqrt((lb[..., 1:] ** 2).sum(-1))
+            with np.errstate(over="ignore", invalid="ignore"):  # a lost step (see _max_step): no certificate
+                Hd = w * dblk + u * (u * dblk).sum(-1, keepdims=True)
+                lb = -g - Hd
+                nt = np.sqrt((lb[..., 1:] ** 2).sum(-1))
             lam_ok &= (lb[..., 0] > nt).all(1)
             lam[:, start:start + k * d] = lb.reshape(N, -1)
     ls, lk = cones.lin
@@ -278,7 +279,9 @@ def _max_step(s: np.ndarray, ds: np.ndarray, cones: _Cones) -> np.ndarray:
     """Largest ``a`` (N,) with ``s + a ds`` in the closed cone (``inf`` when unbounded), for interior ``s``."""
     N = len(s)
     amax = np.full(N, np.inf)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # a Newton step that has lost a problem numerically (|ds| near the overflow limit) gives inf/nan here:
+    # the caller stops such problems with the certificate they have, so the overflow is not an error
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for start, k, d in cones.soc:
             blk = s[:, start:start + k * d].reshape(N, k, d)
             dbl = ds[:, start:start + k * d].reshape(N, k, d)
@@ -352,7 +355,8 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         except np.linalg.LinAlgError:  # singular: a regularised step (the certificate's residual is measured)
             reg = 1e-13 * np.abs(np.einsum("nii->n", H))[:, None, None] * np.eye(n) + 1e-300 * np.eye(n)
             dz = -np.linalg.solve(H + reg, g[..., None])[..., 0]
-        dec = -(g * dz).sum(1)
+        with np.errstate(over="ignore", invalid="ignore"):  # a lost step (see _max_step): stopped below
+            dec = -(g * dz).sum(1)
         ds = np.einsum("nmj,nj->nm", Aa, dz)
         # the dual certificate of this Newton system: A^T lam = e_it
         *_, lam, lam_ok = _cone_terms(s, ds, cones)
