@@ -137,7 +137,7 @@ def main() -> None:
         print(f"20 seeds  zeta*({rho:g}): spread {max(vals) - min(vals):.2e} (must be <= 1e-8), value {vals[0]:.8e}")
     rs = [rho_s(gf, upper=4.0, seed=s).rho_s for s in range(20)]
     print(f"20 seeds  rho^s (direct): spread {max(rs) - min(rs):.2e} (deterministic sample), value {rs[0]:.10f}")
-    print("Example 2 (pipe, curved surfaces): method='direct' falls back to Brent there -- not timed here")
+    print("Example 2 (pipe, curved surfaces): bench/bench_robustness_pipe.py (Algorithm 1, bisection and the direct method there)")
 
 
 if __name__ == "__main__":
