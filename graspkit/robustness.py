@@ -1256,6 +1256,7 @@ def rho_s_curve(
     *,
     kappas: Sequence[float] | None = None,
     upper: float | None = None,
+    regions: Sequence[Any] | None = None,
     progress: Callable[[int, int, float, float], None] | None = None,
     **kw: Any,
 ) -> RhoSCurve:
@@ -1269,7 +1270,7 @@ def rho_s_curve(
         Grid ``linspace(1, kappa_max, points)`` (unless ``kappas`` is given).
     kappas : sequence of float, optional
         An explicit grid (each >= 1).
-    upper : float, optional
+    upper, regions : optional
         As :func:`rho_s`.
     progress : callable, optional
         Called as ``progress(k, total, kappa, rho_s)`` after each point (the CLI prints to stderr).
@@ -1280,7 +1281,7 @@ def rho_s_curve(
     -------
     RhoSCurve
     """
-    grasp, regs = _resolve(source)
+    grasp, regs = _resolve(source, regions)
     if kappas is None:
         kmax = _check_kappa(kappa_max)
         if not isinstance(points, (int, np.integer)) or points < 1:

@@ -267,7 +267,7 @@ def test_curve_is_non_increasing_and_carries_lower_values(pipe):
 
     grasp, regs = pipe
     grid = np.linspace(1.0, 13.0, 8)
-    c = rho_s_curve(load_grasp_file(EXAMPLES / "pipe.yaml"), kappas=grid, upper=3.0)
+    c = rho_s_curve(grasp, kappas=grid, upper=3.0, regions=regs)
     assert np.all(np.diff(c.rho_s) <= 1e-9 * c.rho_s[:-1])
     assert c.rho_s[0] == pytest.approx(PIPE_RHO_S, abs=1e-7) and c.rho_s[-1] == 0.0  # kappa0 = 11.3083 < 13
     for k in np.flatnonzero(c.carried):
