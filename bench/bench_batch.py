@@ -106,6 +106,16 @@ def run_peer(py, section, path, repeats):
     return out, f"{section}: ran in {time.perf_counter() - t0:.1f} s (peer numpy {out['numpy']}, {out.get('version')})"
 
 
+def sphere_and_box(db, rng, size, m):
+    """``size`` grasps of ``m`` contacts: half on the unit sphere (inward normals), half on the box of
+    the peer recipe ``db`` (its sample_box)."""
+    half = size // 2
+    p = rng.normal(size=(half, m, 3))
+    p /= np.linalg.norm(p, axis=2, keepdims=True)
+    bp, bn = zip(*(db.sample_box(rng, m) for _ in range(size - half)))
+    return np.concatenate([p, np.array(bp)]), np.concatenate([-p, np.array(bn)])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=2000, help="grasps of the peer recipe")
@@ -152,12 +162,7 @@ def main() -> None:
 
     # ---------------------------------------------------------------- a larger seeded 4-contact batch
     if args.random:
-        rng = np.random.default_rng(7)
-        half = args.random // 2
-        p = rng.normal(size=(half, 4, 3))
-        p /= np.linalg.norm(p, axis=2, keepdims=True)
-        bp, bn = zip(*(db.sample_box(rng, 4) for _ in range(args.random - half)))
-        P, N = np.concatenate([p, np.array(bp)]), np.concatenate([-p, np.array(bn)])
+        P, N = sphere_and_box(db, np.random.default_rng(7), args.random, 4)
         t_r, res = timed(lambda: batch_force_closure(P, N, "hard", MU), 3, label="random")
         per["random"] = t_r / len(P) * 1e3
         print(f"\nseeded random batch, {len(P)} 4-contact grasps (half sphere, half box, seed 7): "
@@ -168,12 +173,7 @@ def main() -> None:
 
     # ---------------------------------------------------------------- 100k three-contact throughput
     if args.big:
-        rng = np.random.default_rng(1)
-        half = args.big // 2
-        p = rng.normal(size=(half, 3, 3))
-        p /= np.linalg.norm(p, axis=2, keepdims=True)
-        bp, bn = zip(*(db.sample_box(rng, 3) for _ in range(args.big - half)))
-        P, N = np.concatenate([p, np.array(bp)]), np.concatenate([-p, np.array(bn)])
+        P, N = sphere_and_box(db, np.random.default_rng(1), args.big, 3)
         t_big, res = timed(lambda: batch_force_closure(P, N, "hard", MU), 3, label="big")
         print(f"\n{args.big} three-contact grasps (half sphere, half box): {t_big:.3f} s (CPU {CPU['big']:.3f} s)  "
               f"(target < 2 s: {'met' if t_big < 2 else 'NOT met'}; {t_big / args.big * 1e6:.2f} us/grasp)")

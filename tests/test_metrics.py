@@ -26,15 +26,20 @@ def sphere_grasps(seed, n, m, noise=0.3):
     return p, -p + noise * rng.normal(size=p.shape)
 
 
+def edge_frame(pi, ni, center):
+    """The documented edge placement: unit n, r = p - centre, o towards the centre in the tangent plane,
+    t = n x o."""
+    ni = ni / np.linalg.norm(ni)
+    r = pi - center
+    o = -r - (-r @ ni) * ni
+    o /= np.linalg.norm(o)
+    return ni, r, o, np.cross(ni, o)
+
+
 def own_wrenches(p, n, mu, k, ts, center):
     rows = []
     for pi, ni in zip(p, n):
-        ni = ni / np.linalg.norm(ni)
-        r = pi - center
-        # the documented edge placement: o towards the centre in the tangent plane, t = n x o
-        o = -r - (-r @ ni) * ni
-        o /= np.linalg.norm(o)
-        t = np.cross(ni, o)
+        ni, r, o, t = edge_frame(pi, ni, center)
         for j in range(k):
             th = 2 * np.pi * j / k
             f = ni + mu * (np.cos(th) * o + np.sin(th) * t)
@@ -370,11 +375,7 @@ def own_soft_wrenches(p, n, mu, mu_s, ts, center, elliptic, k=8):
     pts += [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0)]
     rows = []
     for pi, ni in zip(p, n):
-        ni = ni / np.linalg.norm(ni)
-        r = pi - center
-        o = -r - (-r @ ni) * ni
-        o /= np.linalg.norm(o)
-        t = np.cross(ni, o)
+        ni, r, o, t = edge_frame(pi, ni, center)
         for x, y, z in pts:
             f = ni + mu * (x * o + y * t)
             rows.append(np.r_[f, ts * (np.cross(r, f) + mu_s * z * ni)])
