@@ -399,7 +399,9 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     vertex[rows, np.argmin(g, axis=1)] = True
     W = guess & True
     W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
-    for _ in range(3):  # a feasible start: drop the most negative multiplier of the guess
+    # a feasible start: drop the most negative multiplier of the guess until its solution is
+    # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
+    for _ in range(k):
         cand, tau = _support_kkt(g, Kr, W)
         bad = np.where(W, cand, np.inf)
         jn = np.argmin(bad, axis=1)
@@ -408,13 +410,9 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
             break
         W[rows[neg], jn[neg]] = False
         W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
-    start_ok = np.all(np.where(W, cand >= -tol, True), axis=1)
-    W = np.where(start_ok[:, None], W, vertex)
-    lam = np.where(start_ok[:, None], np.maximum(cand, 0.0), vertex.astype(float))
-    lam = np.where(W, lam, 0.0)
-    # the vertex starts' own solution (the others have theirs)
-    cand = np.where(start_ok[:, None], cand, vertex.astype(float))
-    tau = np.where(start_ok, tau, np.min(g, axis=1))
+    else:
+        cand, tau = _support_kkt(g, Kr, W)
+    lam = np.where(W, np.maximum(cand, 0.0), 0.0)
     done = np.zeros(N, dtype=bool)
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):

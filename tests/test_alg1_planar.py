@@ -111,3 +111,49 @@ def test_sqp_optimum_is_a_local_maximum(rho, expected):
         V = res.u[0] + step * rng.normal(size=(200, 6))
         V /= np.linalg.norm(V, axis=1, keepdims=True)
         assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[0] + 1e-13 * P.scale
+
+
+def _qp_by_supports(g, K):
+    """min over the simplex of g.l + l.K.l / 2 by enumeration: the KKT point of every support, kept
+    when feasible, the lowest objective wins (the optimum is the KKT point of its own support)."""
+    k = len(g)
+    best, arg = np.inf, None
+    for mask in range(1, 2 ** k):
+        S = [i for i in range(k) if mask >> i & 1]
+        M = np.zeros((len(S) + 1, len(S) + 1))
+        M[:-1, :-1], M[:-1, -1], M[-1, :-1] = K[np.ix_(S, S)], -1.0, 1.0
+        sol = np.linalg.lstsq(M, np.concatenate([-g[S], [1.0]]), rcond=None)[0]
+        if np.all(sol[:-1] >= -1e-12):
+            lam = np.zeros(k)
+            lam[S] = np.maximum(sol[:-1], 0.0) / np.maximum(sol[:-1], 0.0).sum()
+            obj = g @ lam + 0.5 * lam @ K @ lam
+            if obj < best:
+                best, arg = obj, lam
+    return best, arg
+
+
+@pytest.mark.parametrize("k", [3, 5, 7, 8])
+def test_simplex_qp_against_support_enumeration(k):
+    """The dual subproblem of the SQP (a quadratic over the simplex, K of rank 5 as p B^-1 p^T) from
+    random guessed supports equals the enumeration of every support.  Before the start phase was
+    fixed (it kept the KKT point of the support before its last drop, after 3 drops), 0.1-0.2 % of
+    such rows ended up to 0.06 above the optimum."""
+    rng = np.random.default_rng(k)
+    N = 6
+    worst = 0.0
+    for _ in range(40):
+        g = rng.normal(size=(N, k))
+        Pm = rng.normal(size=(N, 5, k))
+        K = np.swapaxes(Pm, 1, 2) @ Pm
+        guess = rng.random((N, k)) < 0.6
+        lam, tau = A._simplex_qp(g, K, guess)
+        assert np.all(lam >= 0) and np.allclose(lam.sum(axis=1), 1.0)
+        for n in range(N):
+            ref, _ = _qp_by_supports(g[n], K[n])
+            obj = g[n] @ lam[n] + 0.5 * lam[n] @ K[n] @ lam[n]
+            worst = max(worst, obj - ref)
+            # tau: the common value of g + K lambda on the support, minimal over the simplex
+            on = lam[n] > 1e-9
+            assert np.allclose((g[n] + K[n] @ lam[n])[on], tau[n], atol=1e-8)
+            assert np.all(g[n] + K[n] @ lam[n] >= tau[n] - 1e-8)
+    assert worst <= 1e-10
