@@ -54,7 +54,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FaceData", "face_data", "coefficients", "values", "margins", "margin_derivatives", "sqp", "SQPResult"]
+__all__ = ["FaceData", "face_data", "coefficients", "values", "margins", "margin_upper_bounds", "margin_derivatives", "sqp",
+           "SQPResult"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,6 +246,17 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     X[:, f, 0] = bx1
     X[:, f, 1] = bx2
     return G, X
+
+
+def margin_upper_bounds(D: FaceData, U: np.ndarray, rho: float) -> np.ndarray:
+    r"""Closed-form upper bounds (N, m) of :math:`g_i(u) = \max_{\|x\|\le\rho}\zeta_i` for motions ``U``
+    (N, 6): each term maximised on its own, :math:`a_0 + \rho\|a\| - F(q_{min}, s)` with
+    :math:`q_{min} = \max(0, \|b\| - |s|\rho) \le \|b + sJx\|` (``F`` is non-decreasing in ``q``).
+    Exact for a frictionless contact; a few matrix operations for any number of motions."""
+    a0, a1, a2, b1, b2, s = coefficients(D, U)
+    qmin = np.maximum(np.hypot(b1, b2) - np.abs(s) * rho, 0.0)
+    F = np.sqrt(np.maximum(D.alpha * qmin * qmin + (D.spin_e * s) ** 2, (D.spin_l * s) ** 2))
+    return a0 + rho * np.hypot(a1, a2) - F
 
 
 # ----------------------------------------------------------------------------- derivatives

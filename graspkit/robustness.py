@@ -592,6 +592,47 @@ def _seed_key(P: _Problem) -> bytes:
         repr(float(rho_upper(P.regions))).encode()
 
 
+def _distinct_best(U: np.ndarray, h: np.ndarray, idx: np.ndarray, n: int) -> list[int]:
+    """The first ``n`` of the rows ``idx`` of ``U`` in decreasing ``h`` (ties: lower index first) that
+    are more than 0.15 rad from every one taken before."""
+    chosen: list[int] = []
+    for k in idx[np.lexsort((idx, -h[idx]))]:
+        if all(float(U[k] @ U[j]) < math.cos(0.15) for j in chosen):
+            chosen.append(int(k))
+            if len(chosen) >= n:
+                break
+    return chosen
+
+
+def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
+    r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
+    :math:`h = \min_i g_i` of a screening inner maximisation.
+
+    Curved regions: ``h`` of every candidate on the patches' grids.  Planar faces: a coarser circle
+    search than the local solver's, and only where it can matter: the candidates are screened in
+    decreasing order of the closed-form bound :math:`\min_i \bar g_i \ge h`
+    (:func:`graspkit._alg1_planar.margin_upper_bounds`), a chunk at a time, until the last chosen value
+    exceeds the bound of every candidate left, which then comes after it in the order.  The choice is
+    that of screening all (on the wedge about 30 of 1,700 candidates are screened)."""
+    if P.curved and rho > 0.0:
+        G, _ = _margins(P, U, rho, accurate=False)
+        return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
+    D = _face_data(P)
+    ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
+    by_bound = np.argsort(-ub, kind="stable")
+    h = np.full(len(U), -np.inf)
+    done = 0
+    while True:
+        take = by_bound[done:done + chunk]
+        G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
+        h[take] = G.min(axis=1)
+        done += len(take)
+        chosen = _distinct_best(U, h, by_bound[:done], n_polish)
+        if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
+            return chosen
+        chunk *= 2
+
+
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float) -> RobustnessResult:
     tol = marginal_tol * P.scale
@@ -617,18 +658,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         _SEED_CACHE.move_to_end(key)
         while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
             _SEED_CACHE.popitem(last=False)
-    if P.curved and rho > 0.0:
-        G, _ = _margins(P, U, rho, accurate=False)
-    else:  # planar faces: the screen only ranks the candidates, a coarser circle search suffices
-        G, _ = _planar_margins(P, U, rho, grid=_SCREEN_GRID, newton_iters=_SCREEN_NEWTON)
-    h = G.min(axis=1)
-    order = np.argsort(-h)
-    chosen: list[int] = []
-    for k in order:
-        if all(float(U[k] @ U[j]) < math.cos(0.15) for j in chosen):
-            chosen.append(int(k))
-            if len(chosen) >= n_polish:
-                break
+    chosen = _screen(P, U, rho, n_polish)
     best = None
     ends: list[np.ndarray] = []
     starts = [U[k] for k in chosen]

@@ -157,3 +157,24 @@ def test_simplex_qp_against_support_enumeration(k):
             assert np.allclose((g[n] + K[n] @ lam[n])[on], tau[n], atol=1e-8)
             assert np.all(g[n] + K[n] @ lam[n] >= tau[n] - 1e-8)
     assert worst <= 1e-10
+
+
+@pytest.mark.parametrize("index", ["wedge", 0, 5, 9])
+def test_upper_bounds_and_pruned_screen(index):
+    """margin_upper_bounds is >= the exact inner maximum (brute force over the disc) and equals it for
+    frictionless contacts; the screen that skips candidates whose bound is below its last choice picks
+    the same starts as screening every candidate."""
+    src = load_grasp_file(EXAMPLES / "wedge.yaml") if index == "wedge" else seeded_planar_face_grasp(index)
+    for rho in (0.5, 2.5):
+        _, P, D = _problem(src, rho)
+        U = R._sphere_sample(60, np.random.default_rng(7))
+        ub = A.margin_upper_bounds(D, U, rho)
+        B = _brute(D, U, rho)
+        G, _ = A.margins(D, U, rho)
+        assert np.all(ub >= G - 1e-12 * P.scale) and np.all(ub >= B - 1e-12 * P.scale)
+        fl = D.code == 0
+        assert np.allclose(ub[:, fl], G[:, fl], atol=1e-12 * P.scale)
+        pool = R._sphere_sample(1500, np.random.default_rng(20050404))
+        Gs, _ = A.margins(D, pool, rho, R._SCREEN_GRID, R._SCREEN_NEWTON)
+        full = R._distinct_best(pool, Gs.min(axis=1), np.arange(len(pool)), 4)
+        assert R._screen(P, pool, rho, 4) == full
