@@ -307,8 +307,10 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
         - np.einsum("nmaj,nmac->nmjc", K, PZ)
     scale_F = np.einsum("nmkj,nj->nm", np.abs(K), np.abs(U)) + 1e-300
     at_apex = (sa > 0) & (F <= kink_rtol * scale_F)
+    tq, sp = np.sqrt(D.alpha * q2), D.spin_l * np.abs(s)
+    at_kink = (D.code == 3) & (np.abs(tq - sp) <= kink_rtol * (tq + sp + 1e-300))  # SFCl: both branches equal
     if rho == 0.0:
-        hess, smooth = f_uu, ~at_apex
+        hess, smooth = f_uu, ~at_apex & ~at_kink
     else:
         on_circle = x1 * x1 + x2 * x2 >= rho * rho * (1 - 1e-10)
         # the circle: chart theta, x' = v = J x, x'' = -x
@@ -336,14 +338,28 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
         RR = R5[:, :, None] * R5[:, None, :]
         h_apex = (ddN * i1[..., None, None] - (dN[..., :, None] * R5[:, None, :] + R5[:, :, None] * dN[..., None, :]) * i2[..., None, None]
                   + i3[..., None, None] * RR)
+        # SFCl at its kink inside the disc: the maximiser is x_a + (mu_s / mu) a / |a| on the kink circle
+        # |x - x_a| = mu_s / mu about the apex x_a (the spin branch is linear inside it, the cone
+        # branch falls faster than a^T x outside it when |a| < mu |s|), so
+        # g = a0 + (a2 b1 - a1 b2) / s + (mu_s / mu) |a| - mu_s |s|, smooth where |a| > 0
+        na = np.hypot(a1, a2)
+        kink_in = at_kink & ~on_circle & (na > 1e-12 * scale_F) & (np.abs(s) > 1e-12 * scale_F)
+        ratio = np.where(D.alpha > 0, D.spin_l / np.sqrt(np.where(D.alpha > 0, D.alpha, 1.0)), 0.0)
+        ina = 1.0 / np.where(kink_in, na, 1.0)
+        ga = a1[..., None] * R1 + a2[..., None] * R2  # grad of |a|^2 / 2
+        sgn = np.sign(s)
+        g_kink = g_apex + (ratio * ina)[..., None] * ga - (D.spin_l * sgn)[..., None] * R5
+        RA = np.einsum("mi,mj->mij", R1, R1) + np.einsum("mi,mj->mij", R2, R2)
+        h_kink = h_apex + (ratio * ina)[..., None, None] * (RA - ga[..., :, None] * ga[..., None, :] * (ina * ina)[..., None, None])
         grad = np.where(apex[..., None], g_apex, grad)
+        grad = np.where(kink_in[..., None], g_kink, grad)
         hess = np.where(on_circle[..., None, None], h_circ, h_in)
         hess = np.where(apex[..., None, None], h_apex, hess)
+        hess = np.where(kink_in[..., None, None], h_kink, hess)
         smooth = np.where(on_circle, (f_tt < 0) & ~at_apex, nd | apex)
         smooth &= ~(apex & (np.abs(s) <= 1e-12 * scale_F))
-    # SFCl at its kink (both branches of the max equal)
-    tq, sp = np.sqrt(D.alpha * q2), D.spin_l * np.abs(s)
-    smooth = smooth & ~((D.code == 3) & (np.abs(tq - sp) <= kink_rtol * (tq + sp + 1e-300)))
+        # SFCl elsewhere at its kink (both branches of the max equal): not twice differentiable
+        smooth = np.where(kink_in, True, smooth & ~at_kink)
     return grad, 0.5 * (hess + np.swapaxes(hess, -1, -2)), smooth
 
 

@@ -335,6 +335,12 @@ _NEWTON_GAIN = 1e-4
 #: ... and stops this many alternations after its last Newton attempt (a crawl towards a non-smooth
 #: point, typically a worse local maximum).
 _CRAWL_ITERS = 15
+#: ... and stops after 4 consecutive alternations gaining at most this (relative to the scale): a crawl
+#: along a ridge (a contact at the apex of its cone on its region's boundary).  On planar faces such a
+#: crawl gained ~6e-13 an alternation for hundreds of alternations (seeded grasp 14 at rho = 2.5:
+#: 1.2e-10 in 195, the iteration limit), most of the cost of Algorithm 1 on random grasps.
+_CRAWL_GAIN = 1e-9
+_CRAWL_GAIN_PLANAR = 1e-10
 #: zeta_star on curved regions: when |zeta*| <= _LADDER_BAND * scale, rerun after a continuation from
 #: the radii rho * f, f in _LADDER (the optimum near rho^s sits in a narrow basin, see Scope).
 _LADDER_BAND = 1e-4
@@ -389,9 +395,9 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         just_newton = just_newton and gain <= 1e-9 * P.scale
         if stop:
             break
-        # curved regions: the alternation can crawl towards a non-smooth point (a contact at the apex
-        # of its cone) that Newton cannot resolve; stop once it gains almost nothing
-        slow = slow + 1 if curved and gain <= 1e-9 * P.scale else 0
+        # the alternation can crawl towards a non-smooth point (a contact at the apex of its cone)
+        # that Newton cannot resolve; stop once it gains almost nothing
+        slow = slow + 1 if gain <= (_CRAWL_GAIN if curved else _CRAWL_GAIN_PLANAR) * P.scale else 0
         since = since + 1 if curved and newton_left == 0 else 0
         if slow >= 4 or since > _CRAWL_ITERS:
             break
@@ -681,8 +687,11 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
                 if best is None or cand[1] > best[1]:
                     best = cand
             elif not sq.abandoned[k]:
-                # the ascent from its screening point; the SQP's end point (attained) competes too
-                starts.append(firsts[k])
+                # the ascent from the SQP's end point (attained, it competes too), then from the
+                # screening point: either may reach the higher maximum (seeded grasp 9 at rho 2.5:
+                # 1.1510283 from the end point, 1.1425292 from the screening point; grasp 28 at 2.5 the
+                # other way by 1.5e-6); the second stops where it meets the first's end
+                starts += [sq.u[k], firsts[k]]
                 if best is None or float(sq.value[k]) > best[1]:
                     best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
         if starts:

@@ -178,3 +178,29 @@ def test_upper_bounds_and_pruned_screen(index):
         Gs, _ = A.margins(D, pool, rho, R._SCREEN_GRID, R._SCREEN_NEWTON)
         full = R._distinct_best(pool, Gs.min(axis=1), np.arange(len(pool)), 4)
         assert R._screen(P, pool, rho, 4) == full
+
+
+def test_soft_linear_kink_inside_the_disc_closed_form():
+    """SFCl whose maximiser is inside the disc on its kink circle (mu q = mu_s |s|): g_i = a0 +
+    (a2 b1 - a1 b2)/s + (mu_s/mu)|a| - mu_s|s| is smooth there; its closed-form gradient and Hessian
+    equal finite differences of the exact inner maximum."""
+    grasp = seeded_planar_face_grasp(14)
+    rho = 2.5
+    _, P, D = _problem(grasp, rho)
+    U = R._sphere_sample(3000, np.random.default_rng(11))
+    G, X = A.margins(D, U, rho)
+    C = A.coefficients(D, U)
+    a0, a1, a2, b1, b2, s = C
+    inside = (X ** 2).sum(-1) < rho * rho * (1 - 1e-6)
+    e1, e2 = b1 - s * X[..., 1], b2 + s * X[..., 0]
+    kink = (D.code == 3) & inside & (np.abs(np.sqrt(D.alpha * (e1 * e1 + e2 * e2)) - D.spin_l * np.abs(s)) <= 1e-9)
+    rows, cols = np.nonzero(kink)
+    assert len(rows) >= 3
+    closed = a0 + (a2 * b1 - a1 * b2) / s + D.spin_l / np.sqrt(np.where(D.alpha > 0, D.alpha, 1)) * np.hypot(a1, a2) - D.spin_l * np.abs(s)
+    assert np.allclose(G[rows, cols], closed[rows, cols], atol=1e-12 * P.scale)
+    for n, i in list(zip(rows, cols))[:3]:
+        grad, hess, smooth = A.margin_derivatives(D, U[n][None], X[n][None], rho)
+        assert smooth[0, i]
+        fg, fh = _fd(D, U[n], rho)
+        assert np.abs(grad[0, i] - fg[i]).max() <= 1e-6 * P.scale
+        assert np.abs(hess[0, i] - fh[i]).max() <= 1e-3 * max(1.0, float(np.abs(hess[0, i]).max()))

@@ -11,8 +11,11 @@ grasps, and the value is recomputed from the definitions (grasp matrix blocks an
 the returned motion and worst-case contacts, which must lie in the regions.
 
 Known limit (not asserted here): ``_seeded_grasp(7)`` at rho = 1.5 misses the basin of a maximum about
-3e-3 higher that the previous implementation's dense run found (-0.198199 against -0.201192; the
-verdict is the same).  (``_seeded_grasp(3)`` at rho = 1.5, the other case listed here before, now
+9e-3 higher that a dense run finds (-0.191029 against -0.200266; the previous implementation had
+-0.201192 by default and -0.198199 densely; the verdict is the same).  The local solvers are the weak
+point there, not the sample: the optimum is non-smooth (one hard or soft-linear contact active, at
+the apex of its cone on its region's boundary), where the SQP does not converge and the alternating
+ascent crawls.  (``_seeded_grasp(3)`` at rho = 1.5, the other case listed here before, now
 reaches 0.271554 by default, above both runs of the previous implementation, 0.247073 and 0.266543.)
 Algorithm 1 is not certified globally optimal at rho > 0.
 """
@@ -79,3 +82,17 @@ def test_seed_cache_does_not_change_the_answer(wedge_file):
     assert np.array_equal(warm.motion, cold.motion)
     # a different kappa (reduced friction) is a different problem: no stale seeds
     assert zeta_star(wedge_file, 3.0, 2.0).zeta_star > cold.zeta_star + 1e-6  # zeta* grows with kappa
+
+
+# the previous implementation's dense run (6000 samples, 12 polished: -0.0542050, 1.0083657, 1.1425292)
+# stayed below the maxima the default reaches now (the ascent also runs from the SQP's end point)
+@pytest.mark.parametrize("index, rho, previous_dense, now", [(7, 2.5, -0.054205041142664, -0.053341687996538),
+                                                             (15, 0.5, 1.008365659258941, 1.008760597109194),
+                                                             (9, 2.5, 1.142529248921349, 1.151028307852532)])
+def test_seeded_random_grasps_above_previous_dense(index, rho, previous_dense, now):
+    g = _seeded_grasp(index)
+    res = zeta_star(g, rho)
+    assert res.zeta_star == pytest.approx(now, abs=1e-9)
+    assert res.zeta_star > previous_dense + 3e-4
+    vals = attained(g, res.motion, res.worst_contacts, 1.0)
+    assert vals.min() == pytest.approx(res.zeta_star, abs=1e-9)
