@@ -50,8 +50,8 @@ exact :math:`\min_i g_i`; it converges quadratically at a smooth optimum (``meth
 iterations left) is dropped; one whose iteration does not converge -- a non-smooth optimum, e.g. a
 hard contact whose apex is on its region's boundary -- is polished instead, from the SQP's end point
 and then from its screening point, by the alternating ascent below (``method =
-"sample+sqp+alternating-ascent"``).  The ascent (the only local method at ``rho = 0`` and on curved regions) alternates (a) the worst-case positions
-:math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
+"sample+sqp+alternating-ascent"``).  The ascent (the only local method at ``rho = 0`` and on curved
+regions) alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
 :math:`\min_i g_i`, and its fixed points are KKT points of eq. (40); when it slows down, a Newton step
 on the joint first-order conditions (:func:`graspkit._curved_margins.kkt_newton`) takes over.  The
