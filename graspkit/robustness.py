@@ -98,6 +98,13 @@ after a short continuation from :math:`1.005\rho .. 1.04\rho` when :math:`|\zeta
 times the scale (values there are then within about 2e-6 of the maximum, not to rounding: the
 Newton step does not converge at that nearly degenerate optimum).
 
+Algorithm 1 is not certified globally optimal at ``rho > 0``: its value is attained (a lower bound of
+:math:`\zeta^*`, every contact in its region) and on the paper's examples the same from every seed.  On
+seeded random planar grasps of mixed models a run 4 times denser finds, in a few cases, a higher maximum
+(``tests/test_robustness_speedpath.py``: grasp 7 at ``rho = 1.5`` by 9e-3, the verdict unchanged): there
+the optimum is not smooth (a hard or soft-linear contact at the apex of its cone on its region's
+boundary), the SQP does not converge and the alternating ascent converges slowly.
+
 References
 ----------
 Y. Zheng and W.-H. Qian, "Coping with the grasping uncertainties in force-closure analysis", IJRR
