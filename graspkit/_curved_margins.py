@@ -61,7 +61,8 @@ import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["CurvedPatch", "make_patch", "zeta_values", "curved_margins", "zeta_grad_u", "kkt_newton"]
+__all__ = ["CurvedPatch", "PatchRows", "make_patch", "zeta_values", "curved_margins", "curved_margins_many",
+           "zeta_grad_u", "kkt_newton"]
 
 
 
@@ -242,8 +243,11 @@ def zeta_values(eps: np.ndarray, phi: np.ndarray, pts: np.ndarray, nrm: np.ndarr
     r""":math:`\zeta_i` at points ``pts`` with inward normals ``nrm`` for motions ``[eps; phi]``.
 
     ``eps``, ``phi``: (M, 3); ``pts``, ``nrm``: (K, 3) (shared) or (M, K, 3); returns (M, K).
-    ``code``: 0 frictionless, 1 hard, 2 soft elliptic, 3 soft linear (as in :mod:`graspkit.robustness`).
+    ``code``: 0 frictionless, 1 hard, 2 soft elliptic, 3 soft linear (as in :mod:`graspkit.robustness`);
+    or, with ``mu`` and ``ms``, arrays (M,): one contact model per motion (rows of :class:`PatchRows`).
     """
+    if np.ndim(code):
+        return _zeta_values_rows(eps, phi, pts, nrm, code, mu, ms)
     e, f = eps[:, None, :], phi[:, None, :]
     d = e + _cross(f, pts)
     dn = _dot(d, nrm)
@@ -257,6 +261,22 @@ def zeta_values(eps: np.ndarray, phi: np.ndarray, pts: np.ndarray, nrm: np.ndarr
     if code == 2:
         return dn - np.hypot(mu * q, ms * s)
     return dn - np.maximum(mu * q, ms * np.abs(s))
+
+
+def _zeta_values_rows(eps, phi, pts, nrm, code, mu, ms) -> np.ndarray:
+    """:func:`zeta_values` with one model per row: ``code``, ``mu``, ``ms`` arrays (M,); the same
+    arithmetic per model."""
+    code, mu, ms = code[:, None], mu[:, None], ms[:, None]
+    e, f = eps[:, None, :], phi[:, None, :]
+    d = e + _cross(f, pts)
+    dn = _dot(d, nrm)
+    c = _cross(nrm, d)
+    mq = mu * np.sqrt(_dot(c, c))
+    s = _dot(f, nrm)
+    F = np.where(code == 1, mq, 0.0)
+    F = np.where(code == 2, np.hypot(mq, ms * s), F)
+    F = np.where(code == 3, np.maximum(mq, ms * np.abs(s)), F)
+    return dn - F
 
 
 _GRID_MAPS: dict = {}
@@ -335,15 +355,32 @@ def _zoom(patch: CurvedPatch, eps, phi, lo, hi, code, mu, ms, rounds: int, point
 _STENCIL = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, -1], [1, -1], [-1, 1]], dtype=float)
 
 
-def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h: float = 1e-5):
-    """Safeguarded Newton ascent of zeta from parameters p (M, 2), inside the region."""
-    S = patch.scale
+def _row_scale(patch) -> tuple[np.ndarray, np.ndarray]:
+    """The patch's parameter scale as it multiplies (M, 2) and (M, K, 2) arrays (one scale, or one per
+    row of a :class:`PatchRows`)."""
+    S = np.asarray(patch.scale)
+    return S, (S if S.ndim == 1 else S[:, None, :])
+
+
+def _still_live(live: np.ndarray, done: np.ndarray, group: int | None) -> np.ndarray:
+    """Rows still iterating: a group of ``group`` consecutive rows (all rows when None) stops when every
+    row of it is done (as one call of the iteration on that group alone would)."""
+    G = len(done) if group is None else group
+    return live & ~np.repeat(np.all(done.reshape(-1, G), axis=1), G)
+
+
+def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h: float = 1e-5,
+                   group: int | None = None):
+    """Safeguarded Newton ascent of zeta from parameters p (M, 2), inside the region (``patch`` a
+    :class:`CurvedPatch` or :class:`PatchRows`; ``group``: see :func:`_still_live`)."""
+    S, S3 = _row_scale(patch)
     M = len(p)
     f0 = _values_at(patch, eps, phi, p[:, None, :], code, mu, ms)[:, 0]
     radius = np.full(M, 0.25)
     fails = np.zeros(M, dtype=int)
+    live = np.ones(M, dtype=bool)
     for _ in range(iters):
-        st = p[:, None, :] + h * _STENCIL[None] * S
+        st = p[:, None, :] + h * _STENCIL[None] * S3
         F = _values_at(patch, eps, phi, st, code, mu, ms)
         g = np.stack([F[:, 1] - F[:, 2], F[:, 3] - F[:, 4]], axis=-1) / (2 * h)
         H11 = (F[:, 1] - 2 * F[:, 0] + F[:, 2]) / h**2
@@ -358,12 +395,12 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
         nz = np.linalg.norm(dz, axis=-1)
         cap = np.where(nd, np.minimum(1.0, radius / np.maximum(nz, 1e-300)), radius / np.maximum(nz, 1e-300))
         dz = dz * cap[:, None]
-        trial = p[:, None, :] + (dz[:, None, :] * np.array([1.0, 0.25, 0.0625])[None, :, None]) * S
+        trial = p[:, None, :] + (dz[:, None, :] * np.array([1.0, 0.25, 0.0625])[None, :, None]) * S3
         Ft = _values_at(patch, eps, phi, trial, code, mu, ms)
         Ft = np.where(patch.contains(trial), Ft, -np.inf)
         j = np.argmax(Ft, axis=1)
         fb = Ft[np.arange(M), j]
-        better = fb > f0
+        better = (fb > f0) & live
         p = np.where(better[:, None], trial[np.arange(M), j], p)
         f0 = np.where(better, fb, f0)
         radius = np.where(better, np.minimum(2 * radius, 1.0), radius / 8)
@@ -371,18 +408,21 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
         moved = np.where(better, np.linalg.norm(dz, axis=-1), 0.0)
         # a row is done when converged, or after three failed steps (pushed against the boundary,
         # where the boundary search has the maximum)
-        if np.all((fails >= 3) | (better & (moved < 1e-9))):
+        live = _still_live(live, (fails >= 3) | (better & (moved < 1e-9)), group)
+        if not live.any():
             break
     return f0, p
 
 
-def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6):
-    """Newton for n(p) x delta(p) = 0 (tangential movement zero), from p (M, 2)."""
-    S = patch.scale
+def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6, group: int | None = None):
+    """Newton for n(p) x delta(p) = 0 (tangential movement zero), from p (M, 2) (``group``: see
+    :func:`_still_live`)."""
+    S, S3 = _row_scale(patch)
     st = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
     e, f = eps[:, None, :], phi[:, None, :]
+    live = np.ones(len(p), dtype=bool)
     for _ in range(iters):
-        q = p[:, None, :] + h * st[None] * S
+        q = p[:, None, :] + h * st[None] * S3
         pts, nrm, o = patch.frames(q)
         d = e + _cross(f, pts)
         t = _cross(nrm, o)
@@ -397,8 +437,9 @@ def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6):
         dz = np.where(ok[:, None], np.stack([z1, z2], axis=-1), 0.0)
         nz = np.linalg.norm(dz, axis=-1)
         dz = dz * np.minimum(1.0, 1.0 / np.maximum(nz, 1e-300))[:, None]
-        p = p + dz * S
-        if np.all(nz < 1e-13):
+        p = np.where(live[:, None], p + dz * S, p)
+        live = _still_live(live, nz < 1e-13, group)
+        if not live.any():
             break
     return p
 
@@ -458,6 +499,171 @@ def curved_margins(patch: CurvedPatch, code: int, mu: float, ms: float, u: np.nd
     return Vc[np.arange(N), j], Pc[np.arange(N), j]
 
 
+# ----------------------------------------------------------------------------- many patches at once
+
+
+class PatchRows:
+    r"""Several :class:`CurvedPatch` es, one per row of a batch: the surface evaluations of
+    :class:`CurvedPatch` with per-row constants, so that :func:`_zoom`, :func:`_newton_smooth` and
+    :func:`_newton_kink` polish the maxima of every contact (cylinders and tori mixed) in one pass.
+
+    Both surfaces are written in one form, in the tube angle ``a`` and the other parameter ``b``:
+
+    .. math:: r = c + (R_t + r_t\cos a)\,w + r_t\sin a\,A + \ell\,b\,L,\quad
+              n = -(\cos a\,w + \sin a\,A),\quad o = -\sin a\,w + \cos a\,A,\quad
+              w = \cos(\tau b)\,X + \sin(\tau b)\,Y,
+
+    a torus :math:`(R_t, r_t, A, \tau, \ell) = (R, r, \text{axis}, 1, 0)`, a cylinder
+    :math:`(0, R, y, 0, 1)` with :math:`L` its axis (then :math:`w = X`): the formulas of
+    :meth:`CurvedPatch.frames`.  Rows ``k`` use patch ``patches[which[k]]``.
+    """
+
+    def __init__(self, patches, which: np.ndarray) -> None:
+        torus = np.array([pa.kind == "torus" for pa in patches])
+        z3 = np.zeros(3)
+        cols = {
+            "c": [pa.center for pa in patches],
+            "X": [pa.x_axis for pa in patches],
+            "Y": [pa.y_axis if pa.kind == "torus" else z3 for pa in patches],
+            "A": [pa.axis if pa.kind == "torus" else pa.y_axis for pa in patches],
+            "L": [z3 if pa.kind == "torus" else pa.axis for pa in patches],
+            "Rt": [pa.big if pa.kind == "torus" else 0.0 for pa in patches],
+            "rt": [pa.small if pa.kind == "torus" else pa.big for pa in patches],
+            "tau": [1.0 if pa.kind == "torus" else 0.0 for pa in patches],
+            "ell": [0.0 if pa.kind == "torus" else 1.0 for pa in patches],
+            "tube": [pa._tube() for pa in patches],
+            "big": [pa.big for pa in patches],
+            "small": [pa.small for pa in patches],
+            "cos00": [math.cos(pa.p0[0]) for pa in patches],
+            "p0": [pa.p0 for pa in patches],
+            "P": [pa.P for pa in patches],
+            "rho2": [pa.rho**2 for pa in patches],
+            "scale": [pa.scale for pa in patches],
+        }
+        for k, v in cols.items():
+            setattr(self, k, np.asarray(v, dtype=float)[which])
+        self.torus = torus[which]
+        self.rows = len(which)
+
+    @staticmethod
+    def _b(v: np.ndarray, ndim: int) -> np.ndarray:
+        """Per-row constant ``v`` (M, ...) shaped to broadcast against (M, ..., last) arrays of ``ndim``
+        dimensions (the trailing axes of ``v`` kept at the end)."""
+        extra = ndim - v.ndim
+        return v.reshape(v.shape[:1] + (1,) * extra + v.shape[1:]) if extra > 0 else v
+
+    def frames(self, p: np.ndarray):
+        """Points, inward normals and first tangents at parameters ``p`` (M, ..., 2)."""
+        nd = p.ndim
+        a, b = p[..., 0:1], p[..., 1:2]
+        ca, sa = np.cos(a), np.sin(a)
+        tb = self._b(self.tau, nd - 1)[..., None] * b
+        w = np.cos(tb) * self._b(self.X, nd) + np.sin(tb) * self._b(self.Y, nd)
+        A = self._b(self.A, nd)
+        rt = self._b(self.rt, nd - 1)[..., None]
+        pts = (self._b(self.c, nd) + (self._b(self.Rt, nd - 1)[..., None] + rt * ca) * w + (rt * sa) * A
+               + (self._b(self.ell, nd - 1)[..., None] * b) * self._b(self.L, nd))
+        return pts, -(ca * w + sa * A), -sa * w + ca * A
+
+    def _B(self, p1: np.ndarray) -> np.ndarray:
+        nd = p1.ndim
+        return 2.0 * (self._b(self.big, nd) + self._b(self.small, nd) * np.cos(p1)) * \
+            (self._b(self.big, nd) + self._b(self.small, nd) * self._b(self.cos00, nd))
+
+    def dist2(self, p: np.ndarray) -> np.ndarray:
+        nd = p.ndim - 1
+        d1 = p[..., 0] - self._b(self.p0[:, 0], nd)
+        d2 = p[..., 1] - self._b(self.p0[:, 1], nd)
+        first = (2.0 * self._b(self.tube, nd) * np.sin(0.5 * d1)) ** 2
+        cyl = first + d2 * d2
+        tor = first + 2.0 * self._B(p[..., 0]) * np.sin(0.5 * d2) ** 2
+        return np.where(self._b(self.torus, nd), tor, cyl)
+
+    def _halfwidth(self, sh, ch, p1):
+        nd = p1.ndim
+        a = self._b(self.tube, nd)
+        P = self._b(self.P, nd)
+        rest = 4.0 * a * a * np.maximum(np.sin(P * sh) * np.sin(P * ch), 0.0)
+        tor = 2.0 * np.arcsin(np.minimum(np.sqrt(rest / (2.0 * self._B(p1))), 1.0))
+        return np.where(self._b(self.torus, nd), tor, np.sqrt(rest))
+
+    def boundary(self, gamma: np.ndarray) -> np.ndarray:
+        nd = gamma.ndim
+        sh, ch = np.sin(0.5 * gamma) ** 2, np.cos(0.5 * gamma) ** 2
+        p1 = self._b(self.p0[:, 0], nd) + self._b(self.P, nd) * np.cos(gamma)
+        W = self._halfwidth(sh, ch, p1)
+        return np.stack([p1, self._b(self.p0[:, 1], nd) + np.sign(np.sin(gamma)) * W], axis=-1)
+
+    def contains(self, p: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
+        nd = p.ndim - 1
+        return (self.dist2(p) <= self._b(self.rho2, nd) * (1.0 + rtol)) & \
+            (np.abs(p[..., 0] - self._b(self.p0[:, 0], nd)) <= math.pi)
+
+
+_ROWS: dict = {}
+
+
+def _patch_rows(patches: tuple, which: np.ndarray) -> PatchRows:
+    """:class:`PatchRows` of ``patches`` with rows ``which`` (cached on the patches and the row layout)."""
+    key = (tuple(id(pa) for pa in patches), which.tobytes())
+    hit = _ROWS.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], patches)):
+        return hit[1]
+    rows = PatchRows(patches, which)
+    if len(_ROWS) > 256:
+        _ROWS.clear()
+    _ROWS[key] = (tuple(patches), rows)
+    return rows
+
+
+def curved_margins_many(patches, codes, mus, mss, u: np.ndarray, *, zoom_rounds: int = 10,
+                        newton_iters: int = 12, kink_iters: int = 8):
+    r""":func:`curved_margins` of several contacts (``patches[c]``, models ``codes[c]``, ``mus[c]``,
+    ``mss[c]``) for motions ``u`` (N, 6) in one pass: the same grid, zooms and Newton polishes, each
+    iteration stopping per (contact, motion) as a call with that motion alone would.
+
+    Returns ``(g, p)``: values (N, C) and maximising surface parameters (N, C, 2).
+    """
+    u = np.asarray(u, dtype=float)
+    N, C = len(u), len(patches)
+    eps, phi = u[:, :3], u[:, 3:]
+    gb, hs, ps, best, bp = [], [], [], [], []
+    for pa, code, mu, ms in zip(patches, codes, mus, mss):
+        V = _grid_values(pa, u, int(code), float(mu), float(ms))
+        k = np.argmax(V, axis=1)
+        best.append(V[np.arange(N), k])
+        bp.append(pa.grid_p[k])
+        nb = pa.n_boundary
+        Vb = V[:, :nb]
+        locmax = (Vb >= np.roll(Vb, 1, axis=1)) & (Vb >= np.roll(Vb, -1, axis=1))
+        gb.append(pa.grid_gamma[_top2(np.where(locmax, Vb, -np.inf)).ravel()])
+        hs.append(np.full(2 * N, 2 * np.pi / nb))
+        ps.append(pa.grid_p[_top2(V[:, nb:]).ravel() + nb])
+    which = np.repeat(np.arange(C), 2 * N)  # rows (contact, motion, start)
+    R = _patch_rows(tuple(patches), which)
+    rows = np.tile(np.repeat(np.arange(N), 2), C)
+    E2, F2 = eps[rows], phi[rows]
+    code_r = np.asarray(codes)[which]
+    mu_r = np.asarray(mus, dtype=float)[which]
+    ms_r = np.asarray(mss, dtype=float)[which]
+    gb, hs = np.concatenate(gb), np.concatenate(hs)
+    vg, pg = _zoom(R, E2, F2, gb - hs, gb + hs, code_r, mu_r, ms_r, zoom_rounds)
+    p_start = np.concatenate(ps)
+    vn, pn = _newton_smooth(R, E2, F2, p_start, code_r, mu_r, ms_r, newton_iters, group=2)
+    pk = _newton_kink(R, E2, F2, p_start, kink_iters, group=2)
+    vk = _values_at(R, E2, F2, pk[:, None, :], code_r, mu_r, ms_r)[:, 0]
+    vk = np.where(R.contains(pk) & np.isfinite(vk) & (code_r != 0), vk, -np.inf)
+    # candidates per (contact, motion), in the order of curved_margins (ties go to the first)
+    Vc = np.concatenate([vg.reshape(C, N, 2), vn.reshape(C, N, 2), vk.reshape(C, N, 2),
+                         np.array(best)[:, :, None]], axis=2)
+    Pc = np.concatenate([pg.reshape(C, N, 2, 2), pn.reshape(C, N, 2, 2), pk.reshape(C, N, 2, 2),
+                         np.array(bp)[:, :, None, :]], axis=2)
+    j = np.argmax(Vc, axis=2)
+    g = np.take_along_axis(Vc, j[:, :, None], axis=2)[:, :, 0]
+    p = np.take_along_axis(Pc, j[:, :, None, None], axis=2)[:, :, 0]
+    return g.T, p.transpose(1, 0, 2)
+
+
 # ----------------------------------------------------------------------------- the joint local problem
 
 
@@ -485,6 +691,35 @@ def zeta_grad_u(u: np.ndarray, r: np.ndarray, n: np.ndarray, code: int, mu: floa
     if mu * q >= ms * abs(s):
         return dn - mu * q, gd - mu * gq
     return dn - ms * abs(s), gd - ms * math.copysign(1.0, s) * gs
+
+
+def _dot6(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("bk,bk->b", a, b)
+
+
+def _zeta_grad_u_rows(U: np.ndarray, r: np.ndarray, n: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
+    r""":func:`zeta_grad_u`'s gradient for many rows: motions ``U`` (B, 6) at points ``r`` with normals
+    ``n`` (B, 3) -> (B, 6) (the same subgradient at the kinks)."""
+    eps, phi = U[:, :3], U[:, 3:]
+    d = eps + _cross(phi, r)
+    gd = np.concatenate([n, _cross(r, n)], axis=1)
+    if code == 0:
+        return gd
+    c = _cross(n, d)
+    q = np.sqrt(_dot(c, c))
+    pos = q > 0
+    kq = np.where(pos[:, None], _cross(c / np.where(pos, q, 1.0)[:, None], n), 0.0)
+    gq = np.concatenate([kq, _cross(r, kq)], axis=1)
+    if code == 1:
+        return gd - mu * gq
+    s = _dot(phi, n)
+    gs = np.concatenate([np.zeros_like(n), n], axis=1)
+    if code == 2:
+        F = np.hypot(mu * q, ms * s)
+        okF = F > 0
+        gF = np.where(okF[:, None], (mu * mu * q[:, None] * gq + ms * ms * s[:, None] * gs) / np.where(okF, F, 1.0)[:, None], 0.0)
+        return gd - gF
+    return np.where((mu * q >= ms * np.abs(s))[:, None], gd - mu * gq, gd - ms * np.copysign(1.0, s)[:, None] * gs)
 
 
 def _position_map(geom, rho: float, offset: np.ndarray):
@@ -517,7 +752,7 @@ def _position_map(geom, rho: float, offset: np.ndarray):
 
 
 def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, mu, ms, rho: float, *,
-               iters: int = 12, h: float = 1e-6, tol: float = 1e-14, kink_rtol: float = 1e-6,
+               iters: int = 12, h: float = 1e-4, tol: float = 1e-14, kink_rtol: float = 1e-6,
                kinks=None) -> np.ndarray | None:
     r"""Newton's method on the first-order conditions of eq. (40) in ``u`` and the worst positions.
 
@@ -567,42 +802,57 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
     nx = ow[-1]
 
-    def psi(j, i, uu, r, n, o, w):
-        """psi_j and its u-gradient at one point; values (K,) at many points (for d/dy)."""
+    # the y-derivatives of psi: the five-point central difference (error O(h^4) + rounding/h)
+    fd = np.array([1.0, -1.0, 2.0, -2.0])
+    stencils = []
+    for k in ks:
+        st = np.zeros((1 + 4 * k, k))
+        for c in range(k):
+            st[1 + 4 * c:5 + 4 * c, c] = h * fd
+        stencils.append(st)
+
+    def psi(j, i, U, r, n, o, w):
+        """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
+        U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
         tt = _cross(n, o)
+        e, f = U[:, :3], U[:, 3:]
         if kink[j]:
-            v = n - mu[i] * (w[0] * o + w[1] * tt)
-            lin = v @ uu[:3] + _cross(r, v) @ uu[3:]  # (K,)
-            g = np.concatenate([v[0], _cross3(r[0], v[0])])
-            d = uu[:3] + _cross3(uu[3:], r[0])
-            return lin, g, np.array([o[0] @ d, tt[0] @ d])
-        vals = zeta_values(uu[None, :3], uu[None, 3:], r, n, int(codes[i]), float(mu[i]), float(ms[i]))[0]
-        _, g = zeta_grad_u(uu, r[0], n[0], int(codes[i]), float(mu[i]), float(ms[i]))
+            v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
+            lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
+            g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
+            d = e + _cross(f, r[:, 0])
+            return lin, g, np.stack([_dot(o[:, 0], d), _dot(tt[:, 0], d)], axis=1)
+        vals = zeta_values(e, f, r, n, int(codes[i]), float(mu[i]), float(ms[i]))
+        g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
         return vals, g, None
 
-    def resid(x):
-        uu = x[:6]
-        lam = x[ol:ol + a]
-        nu, t = x[ol + a], x[ol + a + 1]
-        Ru = -2.0 * nu * uu
+    def resid_many(X):
+        """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass: the finite-difference
+        Jacobian's columns at once)."""
+        B = len(X)
+        U = X[:, :6]
+        lam = X[:, ol:ol + a]
+        nu, t = X[:, ol + a], X[:, ol + a + 1]
+        Ru = -2.0 * nu[:, None] * U
         rest = []
         for j, i in enumerate(act):
-            y = x[oy[j]:oy[j + 1]]
-            k = ks[j]
-            st = np.zeros((1 + 2 * k, k))
-            for c in range(k):
-                st[1 + 2 * c, c] = h
-                st[2 + 2 * c, c] = -h
-            r, n, o = maps[j](y + st * scl[j] if k else np.zeros((1, 0)))
-            w = x[ow[j]:ow[j + 1]]
-            vals, g, T = psi(j, i, uu, r, n, o, w)
-            Ru = Ru + lam[j] * g
+            k, st = ks[j], stencils[j]
+            y = X[:, oy[j]:oy[j + 1]]
+            S = len(st)
+            q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
+            r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
+            vals, g, T = psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
+            Ru = Ru + lam[:, j:j + 1] * g
             if k:
-                rest.append((vals[1::2] - vals[2::2]) / (2 * h))
-            rest.append(np.array([vals[0] - t]))
+                v4 = vals[:, 1:].reshape(B, k, 4)
+                rest.append((8.0 * (v4[..., 0] - v4[..., 1]) - (v4[..., 2] - v4[..., 3])) / (12.0 * h))
+            rest.append((vals[:, 0] - t)[:, None])
             if T is not None:
                 rest.append(T)
-        return np.concatenate([Ru] + rest + [[lam.sum() - 1.0, uu @ uu - 1.0]])
+        return np.concatenate([Ru] + rest + [(lam.sum(axis=1) - 1.0)[:, None], _dot6(U, U)[:, None] - 1.0], axis=1)
+
+    def resid(x):
+        return resid_many(x[None])[0]
 
     # start: u, y0; lambda, nu and lambda_j w_j by least squares on the u-stationarity (linear in them)
     x = np.zeros(nx)
@@ -642,11 +892,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     steps = np.full(nx, 1e-7)
     R = resid(x)
     for _ in range(iters):
-        J = np.empty((len(R), nx))
-        for c in range(nx):
-            xp = x.copy()
-            xp[c] += steps[c]
-            J[:, c] = (resid(xp) - R) / steps[c]
+        J = ((resid_many(x + np.diag(steps)) - R) / steps[:, None]).T  # forward differences, all columns at once
         try:
             dx = np.linalg.solve(J, -R)
         except np.linalg.LinAlgError:

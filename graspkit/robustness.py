@@ -114,7 +114,7 @@ import numpy as np
 
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
-from ._curved_margins import curved_margins, kkt_newton, make_patch
+from ._curved_margins import curved_margins, curved_margins_many, kkt_newton, make_patch
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -271,8 +271,14 @@ def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, newton_iter
     planar = tuple(i for i in range(m) if i not in curved)
     if planar:
         G[:, list(planar)], X[:, list(planar)] = _faces.margins(_face_data(P, planar), u, rho, grid, newton_iters)
+    cl = list(curved)
+    if accurate:  # every curved contact's polish in one pass
+        g, p = curved_margins_many([_patch(P, i, rho) for i in curved], P.code[cl], P.mu[cl], P.mu_s[cl], u)
+        G[:, cl] = g
+        X[:, cl] = p - np.array([P.surface_regions[i].params0 for i in curved])
+        return G, X
     for i in curved:
-        g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=accurate)
+        g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=False)
         G[:, i] = g
         X[:, i] = p - P.surface_regions[i].params0
     return G, X
