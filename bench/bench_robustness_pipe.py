@@ -13,12 +13,21 @@ paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2; the paper took 24.81 s) a
 and without that check; best of --repeat), their times, the ratio bisection/direct (the issue's target: >= 10, and direct <= 300 ms) and the values; with --brent
 also Brent's method on zeta*(rho) (method="brent").
 
-Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection] [--brent]
+With ``--baseline PATH`` the same measurements (Algorithm 1 at rho = 3, and with --bisection the direct
+rho^s with and without its check) are also made with the graspkit found at PATH (another checkout, e.g.
+the code before a change) in a subprocess started right after this process's own, and the ratios
+old / new and the value differences are printed (CPU times beside wall-clock: the machine may be shared).
+
+Run:  /tmp/venv/bin/python bench/bench_robustness_pipe.py [--repeat N] [--bisection] [--brent] [--baseline PATH]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -39,13 +48,52 @@ def timed(f, repeat=1):
     return out, best
 
 
+def timed_cpu(f, repeat=1):
+    """(result, best wall-clock s, best CPU s) over ``repeat`` runs."""
+    best, cpu, out = np.inf, np.inf, None
+    for _ in range(repeat):
+        t, c = time.perf_counter(), time.process_time()
+        out = f()
+        best, cpu = min(best, time.perf_counter() - t), min(cpu, time.process_time() - c)
+    return out, best, cpu
+
+
+def compared_times(pipe, repeat: int, bisection: bool) -> dict:
+    """The measurements compared with --baseline: {name: (value, wall ms, cpu ms)}."""
+    zeta_star(pipe, 3.0)  # warm up imports and caches
+    out = {}
+    z, t, c = timed_cpu(lambda: zeta_star(pipe, 3.0), repeat)
+    out["zeta*(3)"] = (z.zeta_star, t * 1e3, c * 1e3)
+    if bisection:
+        d, t, c = timed_cpu(lambda: rho_s(pipe, method="direct", upper=3.0), repeat)
+        out["direct rho^s"] = (d.rho_s, t * 1e3, c * 1e3)
+        d, t, c = timed_cpu(lambda: rho_s(pipe, method="direct", upper=3.0, check=False), repeat)
+        out["direct rho^s, no check"] = (d.rho_s, t * 1e3, c * 1e3)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--bisection", action="store_true")
     ap.add_argument("--brent", action="store_true")
+    ap.add_argument("--baseline", help="a checkout whose graspkit is timed for comparison")
+    ap.add_argument("--compared-json", action="store_true", help=argparse.SUPPRESS)  # the baseline subprocess
     args = ap.parse_args()
     pipe = load_grasp_file(EX / "pipe.yaml")
+    if args.compared_json:
+        print(json.dumps(compared_times(pipe, args.repeat, args.bisection)))
+        return
+    if args.baseline:
+        new = compared_times(pipe, args.repeat, args.bisection)
+        env = dict(os.environ, PYTHONPATH=str(Path(args.baseline).resolve()))
+        cmd = [sys.executable, __file__, "--compared-json", "--repeat", str(args.repeat)] + (["--bisection"] if args.bisection else [])
+        run = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True, cwd="/")
+        old = json.loads(run.stdout.strip().splitlines()[-1])
+        for name, (vn, tn, cn) in new.items():
+            vo, to, co = old[name]
+            print(f"baseline    {name:24s} {args.baseline}: {to:8.1f} ms (cpu {co:8.1f})   this: {tn:8.1f} ms "
+                  f"(cpu {cn:8.1f})   old/new {to / tn:5.2f} (cpu {co / cn:5.2f})   |value difference| {abs(vo - vn):.1e}")
     wedge = load_grasp_file(EX / "wedge.yaml")
     zeta_star(pipe, 3.0)  # warm up imports and caches
 

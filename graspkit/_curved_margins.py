@@ -306,9 +306,19 @@ def _grid_maps(patch: CurvedPatch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return maps
 
 
+#: Rows of motions per block in :func:`_grid_values` (blocks small enough for the cache: the screening
+#: of a few thousand motions is 4x faster in blocks than in one product).
+_GRID_BLOCK = 256
+
+
 def _grid_values(patch: CurvedPatch, u: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
     """:func:`zeta_values` at the patch's grid points for motions ``u`` (N, 6), by matrix products
     (every term is linear in ``u`` at a fixed point): (N, K)."""
+    if len(u) > _GRID_BLOCK:
+        out = np.empty((len(u), len(patch.grid_p)))
+        for a in range(0, len(u), _GRID_BLOCK):
+            out[a:a + _GRID_BLOCK] = _grid_values(patch, u[a:a + _GRID_BLOCK], code, mu, ms)
+        return out
     An, Mc, As = _grid_maps(patch)
     dn = u @ An
     if code == 0:

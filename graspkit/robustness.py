@@ -361,8 +361,43 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     on planar faces too: on 5 of 20 random planar cases it stopped 1e-5 to 1.4e-3 below a denser run,
     and on examples/mesh_box.yaml at rho = 0.01 3e-5 below): when it stops or slows down, a Newton step
     on the joint first-order conditions takes over, kept only when the exact inner maximisation
-    confirms the gain."""
-    G, X = _margins(P, u[None], rho)
+    confirms the gain.  (The steps are those of :func:`_ascent`, run alone.)"""
+    return _run_lanes(P, rho, [_ascent(P, u, rho, max_iter, tol, known)])[0]
+
+
+def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
+    """Run ascents (generators of :func:`_ascent`) side by side: each round, the motions every lane asks
+    the inner maxima of go to one call of :func:`_margins` (on curved regions its cost is per call more
+    than per motion), and each lane gets its rows back.  Returns the lanes' results, in order."""
+    out: list = [None] * len(lanes)
+    pending: dict[int, np.ndarray] = {}
+    for k, lane in enumerate(lanes):
+        try:
+            pending[k] = next(lane)
+        except StopIteration as stop:
+            out[k] = stop.value
+    while pending:
+        keys = list(pending)
+        G, X = _margins(P, np.vstack([pending[k] for k in keys]), rho)
+        row = 0
+        for k in keys:
+            n = len(pending[k])
+            try:
+                pending[k] = lanes[k].send((G[row:row + n], X[row:row + n]))
+            except StopIteration as stop:
+                del pending[k]
+                out[k] = stop.value
+            row += n
+    return out
+
+
+def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = (),
+            at: list | None = None):
+    """The steps of :func:`_ascend` as a generator: it yields the motions (n, 6) whose inner maxima it
+    needs and is sent ``_margins`` of them (see :func:`_run_lanes`); it returns (u, value, g, x).
+    ``known`` is read at every check (a lane may see the points of the lanes beside it); ``at``, when
+    given, is kept holding this lane's current motion."""
+    G, X = yield u[None]
     val = float(G.min())
     curved = bool(P.curved) and rho > 0.0
     newton_left = 2
@@ -370,10 +405,12 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     slow = since = 0
     warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
+        if at is not None:
+            at[:] = [u]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
-        Gn, Xn = _margins(P, un[None], rho)
+        Gn, Xn = yield un[None]
         vn = float(Gn.min())
         if any(float(np.linalg.norm(un - k)) < 1e-6 for k in known):
             if vn > val:
@@ -385,10 +422,12 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
             u, val, G, X = un, vn, Gn, Xn
         if rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
             newton_left -= 1
-            got = _newton_step(P, u, val, G[0], X[0], rho)
+            got = yield from _newton_steps(P, u, val, G[0], X[0], rho)
             if got is not None and got[1] > val + tol:
                 u, val, G, X = got
                 just_newton = True
+                if curved and any(float(np.linalg.norm(u - k)) < 1e-6 for k in known):
+                    break  # Newton landed on an earlier ascent's end point (as above for the alternation)
                 continue
         just_newton = just_newton and gain <= 1e-9 * P.scale
         if stop:
@@ -399,12 +438,20 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         since = since + 1 if curved and newton_left == 0 else 0
         if slow >= 4 or since > _CRAWL_ITERS:
             break
+    if at is not None:
+        at[:] = []
     return u, val, G[0], X[0]
 
 
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
     """:func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
     the minimum of g; returns (u, value, G, X) after the exact inner maximisation, or None."""
+    return _run_lanes(P, rho, [_newton_steps(P, u, val, g, x, rho)])[0]
+
+
+def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
+    """:func:`_newton_step` as a generator (it yields the motions whose inner maxima it needs, see
+    :func:`_run_lanes`)."""
     geoms = [("curved", _patch(P, i, rho)) if P.surface_regions[i] is not None else ("planar", P.r0[i], P.n[i], P.o[i], P.t[i])
              for i in range(len(P.r0))]
     best = None
@@ -423,12 +470,45 @@ def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.nd
                 break
         if un is None:
             continue
-        Gn, Xn = _margins(P, un[None], rho)
+        Gn, Xn = yield un[None]
         vn = float(Gn.min())
         if vn > val and (best is None or vn > best[1]):
             best = (un, vn, Gn, Xn)
             break
     return best
+
+
+def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: float, ends: list) -> list:
+    """Curved regions: the ascents from ``starts`` side by side (:func:`_run_lanes`).  As when they run
+    one after the other, a lane stops when it reaches a point already covered: an end in ``ends``, the
+    end of a lane that has finished, or the current point of an earlier lane still running (from there
+    that lane carries on, its value already at least this one's)."""
+    n = len(starts)
+    at: list[list] = [[] for _ in range(n)]
+    done: list = []
+
+    class _Covered:
+        """The points lane ``j`` checks against (read afresh at every check)."""
+
+        def __init__(self, j: int) -> None:
+            self.j = j
+
+        def __iter__(self):
+            yield from ends
+            yield from done
+            for i in range(self.j):
+                yield from at[i]
+
+    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j]) for j, u0 in enumerate(starts)]
+    wrapped = [_recording(lane, done) for lane in lanes]
+    return _run_lanes(P, rho, wrapped)
+
+
+def _recording(lane, done: list):
+    """Pass a lane's requests through; append its end motion to ``done`` when it finishes."""
+    res = yield from lane
+    done.append(res[0])
+    return res
 
 
 def _axis_seeds(P: _Problem, rho: float, points: int = 16) -> np.ndarray:
@@ -661,9 +741,14 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
                     best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
         if starts:
             method = "sample+sqp+alternating-ascent"
-    for u0 in starts:
-        u, val, g, x = _ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends)
-        ends.append(u)
+    if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
+        results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
+    else:
+        results = []
+        for u0 in starts:
+            results.append(_ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends))
+            ends.append(results[-1][0])
+    for u, val, g, x in results:
         if best is None or val > best[1]:
             best = (u, val, g, x)
     u, val, g, x = best  # type: ignore[misc]
