@@ -392,17 +392,21 @@ def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
 
 
 def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = (),
-            at: list | None = None):
+            at: list | None = None, beaten: Callable[[float], bool] | None = None):
     """The steps of :func:`_ascend` as a generator: it yields the motions (n, 6) whose inner maxima it
     needs and is sent ``_margins`` of them (see :func:`_run_lanes`); it returns (u, value, g, x).
     ``known`` is read at every check (a lane may see the points of the lanes beside it); ``at``, when
-    given, is kept holding this lane's current motion."""
+    given, is kept holding this lane's current motion.  ``beaten(v)``, when given, says whether a value
+    ``v`` is below what another lane has already reached: a curved-region crawl (no Newton attempt
+    left) stops when twice what it can still gain (:func:`_crawl_reach`: its gains shrink
+    geometrically) would leave it beaten, as the planar SQP drops a start that cannot catch up."""
     G, X = yield u[None]
     val = float(G.min())
     curved = bool(P.curved) and rho > 0.0
     newton_left = 2
     just_newton = False  # the last step was Newton's: retry it only after the alternation moved on
     slow = since = 0
+    last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
         if at is not None:
@@ -438,9 +442,21 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         since = since + 1 if curved and newton_left == 0 else 0
         if slow >= 4 or since > _CRAWL_ITERS:
             break
+        if since and beaten is not None and beaten(val + 2.0 * _crawl_reach(gain, last_gain, _CRAWL_ITERS + 1 - since)):
+            break
+        last_gain = gain
     if at is not None:
         at[:] = []
     return u, val, G[0], X[0]
+
+
+def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
+    """What ``left`` more alternations of a crawl can add at most if its gains keep shrinking by the
+    ratio of the last two (``gain`` after ``last_gain``), or, when they do not shrink, stay at ``gain``:
+    ``gain * min(left, q / (1 - q))``."""
+    gain = max(gain, 0.0)
+    q = gain / last_gain if last_gain > 0 else math.inf
+    return gain * (min(left, q / (1.0 - q)) if q < 1.0 else left)
 
 
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
@@ -486,6 +502,7 @@ def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: 
     n = len(starts)
     at: list[list] = [[] for _ in range(n)]
     done: list = []
+    reached = [-math.inf]  # the best value of a finished lane
 
     class _Covered:
         """The points lane ``j`` checks against (read afresh at every check)."""
@@ -499,15 +516,18 @@ def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: 
             for i in range(self.j):
                 yield from at[i]
 
-    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j]) for j, u0 in enumerate(starts)]
-    wrapped = [_recording(lane, done) for lane in lanes]
+    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j], lambda v: v < reached[0] - tol)
+             for j, u0 in enumerate(starts)]
+    wrapped = [_recording(lane, done, reached) for lane in lanes]
     return _run_lanes(P, rho, wrapped)
 
 
-def _recording(lane, done: list):
-    """Pass a lane's requests through; append its end motion to ``done`` when it finishes."""
+def _recording(lane, done: list, reached: list):
+    """Pass a lane's requests through; when it finishes, append its end motion to ``done`` and raise
+    ``reached[0]`` to its value."""
     res = yield from lane
     done.append(res[0])
+    reached[0] = max(reached[0], res[1])
     return res
 
 
