@@ -41,7 +41,10 @@ Maximisation
    they increase :math:`\zeta_i` inside the region), and a Newton solve of :math:`n\times\delta = 0`
    (the points where the tangential movement vanishes: the kink of :math:`-\mu\|n\times\delta\|`, the
    interior maximiser of a hard contact in the planar case).  Every candidate is a feasible point;
-   the best is returned, so the value is always attained.
+   the best is returned, so the value is always attained.  :func:`curved_margins_many` runs this for
+   every contact of a grasp in one pass (:class:`PatchRows`: cylinders and tori in one batch, each
+   iteration stopping per contact and motion as a call on that motion alone would), since on these
+   small arrays the cost is per numpy call rather than per point.
 
 Soft linear contacts (SFCl) have further kink curves (:math:`\mu q = \mu_s|d_s|`, :math:`d_s = 0`) that
 the polish does not follow: an interior maximum on such a ridge is found to the accuracy of the
@@ -779,7 +782,11 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     the subgradient :math:`w_i` (:math:`\|w_i\| \le 1`) as two more unknowns and :math:`T_i = 0` as two
     more equations.  (On the pipe of Example 2 the optimum is of this kind: C1's worst position is
     where its slip vanishes, on the boundary of its region.)  Gradients in ``u`` are analytic, in
-    ``y`` central differences; the Jacobian is a forward difference of the residual.
+    ``y`` five-point central differences (step ``h`` in the chart's scaled coordinates: error
+    :math:`O(h^4)` plus rounding :math:`\sim 10^{-16}|\psi|/h`, about 1e-10 here; the three-point rule
+    with ``h = 1e-6`` had a noise floor near the 1e-8 acceptance, so at the pipe's nearly degenerate
+    optima near :math:`\rho^s` the step converged or failed by the luck of rounding); the Jacobian is a
+    forward difference of the residual, all its columns from one batched evaluation.
 
     Returns the unit motion found, or None when the iteration fails or its multipliers are
     inadmissible; the caller keeps it only if the exact inner maximisation confirms it is better.

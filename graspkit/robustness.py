@@ -71,7 +71,10 @@ when it slows down, :func:`graspkit._curved_margins.kkt_newton` solves the joint
 conditions in ``u`` and the worst positions (a hard contact at the apex of its cone modelled by its
 subgradient), and the result is kept only if the exact inner maximisation confirms the gain.  The
 optimal motions of earlier runs on the same problem (other radii: Algorithms 2-3) are polished again
-as extra starts (continuation in :math:`\rho`).
+as extra starts (continuation in :math:`\rho`).  All the starts ascend side by side
+(:func:`_ascend_together`: every round one call of the inner maximisation for all of them; a lane
+stops on a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it
+to another lane's value), with the same steps as one ascent after another.
 
 Frames and units
 ----------------
@@ -396,8 +399,8 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     """The steps of :func:`_ascend` as a generator: it yields the motions (n, 6) whose inner maxima it
     needs and is sent ``_margins`` of them (see :func:`_run_lanes`); it returns (u, value, g, x).
     ``known`` is read at every check (a lane may see the points of the lanes beside it); ``at``, when
-    given, is kept holding this lane's current motion.  ``beaten(v)``, when given, says whether a value
-    ``v`` is below what another lane has already reached: a curved-region crawl (no Newton attempt
+    given, is kept holding this lane's current motion and value.  ``beaten(v)``, when given, says whether
+    a value ``v`` is below what another lane has already reached: a curved-region crawl (no Newton attempt
     left) stops when twice what it can still gain (:func:`_crawl_reach`: its gains shrink
     geometrically) would leave it beaten, as the planar SQP drops a start that cannot catch up."""
     G, X = yield u[None]
@@ -410,7 +413,7 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
         if at is not None:
-            at[:] = [u]
+            at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
@@ -498,7 +501,8 @@ def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: 
     """Curved regions: the ascents from ``starts`` side by side (:func:`_run_lanes`).  As when they run
     one after the other, a lane stops when it reaches a point already covered: an end in ``ends``, the
     end of a lane that has finished, or the current point of an earlier lane still running (from there
-    that lane carries on, its value already at least this one's)."""
+    that lane carries on, its value already at least this one's); a crawling lane also stops when it
+    cannot catch up with another (see :func:`_ascent`)."""
     n = len(starts)
     at: list[list] = [[] for _ in range(n)]
     done: list = []
@@ -514,10 +518,14 @@ def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: 
             yield from ends
             yield from done
             for i in range(self.j):
-                yield from at[i]
+                yield from at[i][:1]
 
-    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j], lambda v: v < reached[0] - tol)
-             for j, u0 in enumerate(starts)]
+    def beaten(j: int) -> Callable[[float], bool]:
+        """Whether a value is below the best of a finished lane or the current value of another lane
+        (values only rise along an ascent: that lane ends at least there)."""
+        return lambda v: v < max([reached[0]] + [a[1] for i, a in enumerate(at) if i != j and a]) - tol
+
+    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j], beaten(j)) for j, u0 in enumerate(starts)]
     wrapped = [_recording(lane, done, reached) for lane in lanes]
     return _run_lanes(P, rho, wrapped)
 

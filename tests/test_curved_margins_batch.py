@@ -112,3 +112,39 @@ def test_kkt_newton_at_the_pipes_optimum(pipe):
     assert got is not None
     assert got[1] == pytest.approx(res.zeta_star, abs=1e-12)
     assert np.allclose(got[0], res.motion, atol=1e-7)
+
+
+@pytest.mark.parametrize("rho", [1.5, 3.0])
+def test_ascents_side_by_side_equal_one_after_another(pipe, rho):
+    # the lanes of _ascend_together reach the values of the same starts ascended one after another
+    # (each seeing the ends of the earlier ones), and every lane's value is attained at its motion
+    import graspkit.robustness as rob
+
+    f, regs = pipe
+    P = rob._problem(f.grasp, regs, 1.0, rho)
+    U = np.vstack([rob._sphere_sample(300, np.random.default_rng(1)), rob._axis_seeds(P, rho)])
+    G, _ = rob._margins(P, U, rho, accurate=False)
+    starts = list(U[np.argsort(-G.min(axis=1))[[0, 5, 40]]])
+    tol = 1e-15 * P.scale
+    together = rob._ascend_together(P, starts, rho, 200, tol, [])
+    ends, alone = [], []
+    for u0 in starts:
+        alone.append(rob._ascend(P, u0, rho, 200, tol, ends))
+        ends.append(alone[-1][0])
+    assert max(r[1] for r in together) == pytest.approx(max(r[1] for r in alone), abs=1e-12)
+    for u, val, g, x in together:
+        Gu, _ = rob._margins(P, u[None], rho)
+        assert Gu.min() == pytest.approx(val, abs=1e-12) and np.linalg.norm(u) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_crawl_reach_bounds_shrinking_gains():
+    # what a crawl with gains g q^k can still add in `left` steps is at most the bound (equal for a
+    # geometric sequence summed to infinity), and `left` times the gain when the gains do not shrink
+    import graspkit.robustness as rob
+
+    for g0, q, left in [(1e-5, 0.8, 15), (3e-4, 0.5, 3), (2e-6, 0.95, 40)]:
+        gains = g0 * q ** np.arange(1, left + 1)
+        assert gains.sum() <= rob._crawl_reach(g0, g0 / q, left) * (1 + 1e-12)
+    assert rob._crawl_reach(1e-5, 5e-6, 7) == pytest.approx(7e-5)
+    assert rob._crawl_reach(1e-5, float("nan"), 7) == pytest.approx(7e-5)
+    assert rob._crawl_reach(-1e-9, 1e-6, 7) == 0.0
