@@ -353,6 +353,10 @@ _WARM_TAU0 = 1e-6
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
 _SCREEN_GRID = 16
 _SCREEN_NEWTON = 3
+#: Curved regions: Newton attempts an ascent makes while the alternation still gains much (besides the
+#: ones once it slows down): from the first fixed-contact optimum the joint Newton step usually
+#: converges already (on the pipe it saves one alternation per start).
+_EARLY_NEWTON = 1
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
@@ -364,7 +368,8 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     on planar faces too: on 5 of 20 random planar cases it stopped 1e-5 to 1.4e-3 below a denser run,
     and on examples/mesh_box.yaml at rho = 0.01 3e-5 below): when it stops or slows down, a Newton step
     on the joint first-order conditions takes over, kept only when the exact inner maximisation
-    confirms the gain.  (The steps are those of :func:`_ascent`, run alone.)"""
+    confirms the gain (on curved regions it is also tried once after the first alternation,
+    ``_EARLY_NEWTON``).  (The steps are those of :func:`_ascent`, run alone.)"""
     return _run_lanes(P, rho, [_ascent(P, u, rho, max_iter, tol, known)])[0]
 
 
@@ -409,6 +414,7 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     newton_left = 2
     just_newton = False  # the last step was Newton's: retry it only after the alternation moved on
     slow = since = 0
+    early_left = _EARLY_NEWTON
     last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
@@ -427,8 +433,12 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         gain = vn - val
         if vn > val:
             u, val, G, X = un, vn, Gn, Xn
-        if rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
-            newton_left -= 1
+        early = curved and early_left > 0 and not stop and not just_newton and gain > _NEWTON_GAIN * P.scale
+        if early or (rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton):
+            if early:
+                early_left -= 1
+            else:
+                newton_left -= 1
             got = yield from _newton_steps(P, u, val, G[0], X[0], rho)
             if got is not None and got[1] > val + tol:
                 u, val, G, X = got
