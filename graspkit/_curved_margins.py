@@ -766,7 +766,7 @@ def _position_map(geom, rho: float, offset: np.ndarray):
 
 def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, mu, ms, rho: float, *,
                iters: int = 12, h: float = 1e-4, tol: float = 1e-14, kink_rtol: float = 1e-6,
-               kinks=None) -> np.ndarray | None:
+               kinks=None, info: dict | None = None) -> np.ndarray | None:
     r"""Newton's method on the first-order conditions of eq. (40) in ``u`` and the worst positions.
 
     For the active contacts ``active`` (the ones attaining :math:`\min_i g_i(u)`), each worst position in
@@ -790,6 +790,8 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
 
     Returns the unit motion found, or None when the iteration fails or its multipliers are
     inadmissible; the caller keeps it only if the exact inner maximisation confirms it is better.
+    ``info``, when given a dict, receives the solution's ``t``, ``nu`` and the active contacts'
+    ``points`` ({contact: (3,)}).
 
     The alternating ascent (worst positions, then the fixed-contact optimum) stalls on curved
     regions: the fixed-contact model misses the curvature that the moving contacts add to
@@ -936,5 +938,9 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     for j in range(a):
         if kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9:
             return None
+    if info is not None:
+        info.update(t=float(x[ol + a + 1]), nu=float(x[ol + a]),
+                    points={i: maps[j](x[oy[j]:oy[j + 1]][None] if ks[j] else np.zeros((1, 0)))[0][0]
+                            for j, i in enumerate(act)})
     un = x[:6]
     return un / np.linalg.norm(un)

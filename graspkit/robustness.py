@@ -357,6 +357,9 @@ _SCREEN_NEWTON = 3
 #: ones once it slows down): from the first fixed-contact optimum the joint Newton step usually
 #: converges already (on the pipe it saves one alternation per start).
 _EARLY_NEWTON = 1
+#: Curved regions: Newton's worst positions and the exact inner maximisation's are the same maximisers
+#: when within this times rho (see _newton_step).
+_SAME_POINT = 1e-6
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
@@ -441,10 +444,12 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
                 newton_left -= 1
             got = yield from _newton_steps(P, u, val, G[0], X[0], rho)
             if got is not None and got[1] > val + tol:
-                u, val, G, X = got
+                u, val, G, X, settled = got
                 just_newton = True
                 if curved and any(float(np.linalg.norm(u - k)) < 1e-6 for k in known):
                     break  # Newton landed on an earlier ascent's end point (as above for the alternation)
+                if curved and settled:
+                    break  # the next alternation cannot gain (see _newton_steps)
                 continue
         just_newton = just_newton and gain <= 1e-9 * P.scale
         if stop:
@@ -473,8 +478,18 @@ def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
 
 
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
-    """:func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
-    the minimum of g; returns (u, value, G, X) after the exact inner maximisation, or None."""
+    r""":func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
+    the minimum of g; returns (u, value, G, X, settled) after the exact inner maximisation, or None.
+
+    ``settled``: the fixed-contact problem at the new worst positions has its global optimum at u, so
+    the next alternation cannot gain.  For fixed positions every :math:`\zeta_i` is concave in u (a
+    linear function minus a norm of one), so :math:`\max t` s.t. :math:`\zeta_i(u)\ge t`,
+    :math:`\|u\|\le 1` is convex; Newton's point satisfies its KKT conditions (multipliers
+    :math:`\lambda \ge 0`, subgradients :math:`\|w\|\le 1` at a cone's apex, :math:`\nu > 0` for the
+    ball) when the exact inner maximisation returns the same worst positions (within ``_SAME_POINT``
+    times rho: the same maximisers, Newton's located to its finite-difference accuracy, ~1e-8 on the
+    pipe, which moves the fixed-contact optimum by far less than the ascent's tolerance), and with
+    :math:`t > 0` the ball's optimum is on the sphere."""
     return _run_lanes(P, rho, [_newton_steps(P, u, val, g, x, rho)])[0]
 
 
@@ -494,7 +509,8 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
             if (act, kink_rtol) in tried:
                 continue
             tried.append((act, kink_rtol))
-            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kink_rtol=kink_rtol)
+            info: dict = {}
+            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kink_rtol=kink_rtol, info=info)
             if un is not None:
                 break
         if un is None:
@@ -502,7 +518,10 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
         Gn, Xn = yield un[None]
         vn = float(Gn.min())
         if vn > val and (best is None or vn > best[1]):
-            best = (un, vn, Gn, Xn)
+            pos = _positions(P, Xn[0])
+            settled = vn > 0.0 and info["t"] > 0.0 and info["nu"] > 0.0 and all(
+                float(np.linalg.norm(r - pos[i])) <= _SAME_POINT * rho for i, r in info["points"].items())
+            best = (un, vn, Gn, Xn, settled)
             break
     return best
 
