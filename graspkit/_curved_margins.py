@@ -65,7 +65,7 @@ import numpy as np
 from .errors import SpecError
 
 __all__ = ["CurvedPatch", "PatchRows", "make_patch", "zeta_values", "curved_margins", "curved_margins_many",
-           "zeta_grad_u", "kkt_newton"]
+           "zeta_grad_u", "apex_flags", "kkt_newton"]
 
 
 
@@ -762,6 +762,21 @@ def _position_map(geom, rho: float, offset: np.ndarray):
         return ((lambda y: (r0 + rho * (np.cos(y[:, :1]) * o + np.sin(y[:, :1]) * t), const(y, n), const(y, o))),
                 np.array([math.atan2(offset[1], offset[0])]), np.array([1.0]))
     return (lambda y: (r0 + y[:, :1] * o + y[:, 1:2] * t, const(y, n), const(y, o))), offset.copy(), np.array([rho, rho])
+
+
+def apex_flags(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, rho: float,
+               kink_rtol: float) -> tuple[bool, ...]:
+    r"""Which active contacts :func:`kkt_newton` models at the apex of their cone for ``kink_rtol``:
+    friction and a tangential movement :math:`\|n\times\delta\|` at most ``kink_rtol`` times
+    :math:`\|\delta\|` at the worst position (its ``kinks`` argument)."""
+    flags = []
+    for i in active:
+        f, y, _ = _position_map(geoms[i], rho, offsets[i])
+        r, n, _ = f(y[None] if len(y) else np.zeros((1, 0)))
+        d = u[:3] + np.cross(u[3:], r[0])
+        q = float(np.linalg.norm(np.cross(n[0], d)))
+        flags.append(bool(codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)))
+    return tuple(flags)
 
 
 def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, mu, ms, rho: float, *,

@@ -117,7 +117,7 @@ import numpy as np
 
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
-from ._curved_margins import curved_margins, curved_margins_many, kkt_newton, make_patch
+from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -506,11 +506,12 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
     for band in (1e-6, 1e-3):
         act = tuple(int(i) for i in np.flatnonzero(g <= val + band * P.scale))
         for kink_rtol in (1e-2, 1e-7):
-            if (act, kink_rtol) in tried:
+            kinks = apex_flags(u, x, act, geoms, P.code, rho, kink_rtol)
+            if (act, kinks) in tried:  # the same model as an earlier attempt: the same outcome
                 continue
-            tried.append((act, kink_rtol))
+            tried.append((act, kinks))
             info: dict = {}
-            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kink_rtol=kink_rtol, info=info)
+            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks=kinks, info=info)
             if un is not None:
                 break
         if un is None:

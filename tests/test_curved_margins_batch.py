@@ -148,3 +148,25 @@ def test_crawl_reach_bounds_shrinking_gains():
     assert rob._crawl_reach(1e-5, 5e-6, 7) == pytest.approx(7e-5)
     assert rob._crawl_reach(1e-5, float("nan"), 7) == pytest.approx(7e-5)
     assert rob._crawl_reach(-1e-9, 1e-6, 7) == 0.0
+
+
+def test_apex_flags_are_kkt_newtons_own(pipe):
+    # kkt_newton given the flags of apex_flags returns what it returns deciding them itself, at the
+    # pipe's optimum (C1 at the apex of its cone: flagged for kink_rtol = 1e-2, and by the slip itself)
+    import graspkit.robustness as rob
+
+    f, regs = pipe
+    res = zeta_star(f, 3.0)
+    P = _problem(f.grasp, regs, 1.0, 3.0)
+    geoms = [("curved", rob._patch(P, i, 3.0)) for i in range(3)]
+    u, x = res.motion, res.offsets
+    for rtol in (1e-2, 1e-7):
+        flags = cm.apex_flags(u, x, (0, 1, 2), geoms, P.code, 3.0, rtol)
+        pos = res.worst_contacts
+        slip = [np.linalg.norm(np.cross(n, u[:3] + np.cross(u[3:], r))) / np.linalg.norm(u[:3] + np.cross(u[3:], r))
+                for r, n in zip(pos, res.worst_normals)]
+        assert flags == tuple(bool(s <= rtol) for s in slip)
+        a = cm.kkt_newton(u, x, (0, 1, 2), geoms, P.code, P.mu, P.mu_s, 3.0, kink_rtol=rtol)
+        b = cm.kkt_newton(u, x, (0, 1, 2), geoms, P.code, P.mu, P.mu_s, 3.0, kinks=flags)
+        assert (a is None) == (b is None) and (a is None or np.array_equal(a, b))
+    assert cm.apex_flags(u, x, (0, 1, 2), geoms, P.code, 3.0, 1e-2)[0]
