@@ -848,9 +848,9 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     def psi(j, i, U, r, n, o, w):
         """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
         U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
-        tt = _cross(n, o)
         e, f = U[:, :3], U[:, 3:]
         if kink[j]:
+            tt = _cross(n, o)
             v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
             lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
             g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
