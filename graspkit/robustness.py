@@ -73,7 +73,10 @@ when it slows down, :func:`graspkit._curved_margins.kkt_newton` solves the joint
 conditions in ``u`` and the worst positions (a hard contact at the apex of its cone modelled by its
 subgradient), and the result is kept only if the exact inner maximisation confirms the gain.  The
 optimal motions of earlier runs on the same problem (other radii: Algorithms 2-3) are polished again
-as extra starts (continuation in :math:`\rho`).
+as extra starts (continuation in :math:`\rho`).  All the starts ascend side by side
+(:func:`_ascend_together`: every round one call of the inner maximisation for all of them; a lane
+stops on a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it
+to another lane's value), with the same steps as one ascent after another.
 
 Frames and units
 ----------------
@@ -123,7 +126,7 @@ import numpy as np
 
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
-from ._curved_margins import curved_margins, kkt_newton, make_patch
+from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -280,8 +283,14 @@ def _margins(P: _Problem, u: np.ndarray, rho: float, grid: int = 48, newton_iter
     planar = tuple(i for i in range(m) if i not in curved)
     if planar:
         G[:, list(planar)], X[:, list(planar)] = _faces.margins(_face_data(P, planar), u, rho, grid, newton_iters)
+    cl = list(curved)
+    if accurate:  # every curved contact's polish in one pass
+        g, p = curved_margins_many([_patch(P, i, rho) for i in curved], P.code[cl], P.mu[cl], P.mu_s[cl], u)
+        G[:, cl] = g
+        X[:, cl] = p - np.array([P.surface_regions[i].params0 for i in curved])
+        return G, X
     for i in curved:
-        g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=accurate)
+        g, p = curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), u, accurate=False)
         G[:, i] = g
         X[:, i] = p - P.surface_regions[i].params0
     return G, X
@@ -359,6 +368,13 @@ _WARM_TAU0 = 1e-6
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
 _SCREEN_GRID = 16
 _SCREEN_NEWTON = 3
+#: Curved regions: Newton attempts an ascent makes while the alternation still gains much (besides the
+#: ones once it slows down): from the first fixed-contact optimum the joint Newton step usually
+#: converges already (on the pipe it saves one alternation per start).
+_EARLY_NEWTON = 1
+#: Curved regions: Newton's worst positions and the exact inner maximisation's are the same maximisers
+#: when within this times rho (see _newton_step).
+_SAME_POINT = 1e-6
 
 
 def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = ()):
@@ -370,19 +386,62 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     on planar faces too: on 5 of 20 random planar cases it stopped 1e-5 to 1.4e-3 below a denser run,
     and on examples/mesh_box.yaml at rho = 0.01 3e-5 below): when it stops or slows down, a Newton step
     on the joint first-order conditions takes over, kept only when the exact inner maximisation
-    confirms the gain."""
-    G, X = _margins(P, u[None], rho)
+    confirms the gain (on curved regions it is also tried once after the first alternation,
+    ``_EARLY_NEWTON``).  (The steps are those of :func:`_ascent`, run alone.)"""
+    return _run_lanes(P, rho, [_ascent(P, u, rho, max_iter, tol, known)])[0]
+
+
+def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
+    """Run ascents (generators of :func:`_ascent`) side by side: each round, the motions every lane asks
+    the inner maxima of go to one call of :func:`_margins` (on curved regions its cost is per call more
+    than per motion), and each lane gets its rows back.  Returns the lanes' results, in order."""
+    out: list = [None] * len(lanes)
+    pending: dict[int, np.ndarray] = {}
+    for k, lane in enumerate(lanes):
+        try:
+            pending[k] = next(lane)
+        except StopIteration as stop:
+            out[k] = stop.value
+    while pending:
+        keys = list(pending)
+        G, X = _margins(P, np.vstack([pending[k] for k in keys]), rho)
+        row = 0
+        for k in keys:
+            n = len(pending[k])
+            try:
+                pending[k] = lanes[k].send((G[row:row + n], X[row:row + n]))
+            except StopIteration as stop:
+                del pending[k]
+                out[k] = stop.value
+            row += n
+    return out
+
+
+def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = (),
+            at: list | None = None, beaten: Callable[[float], bool] | None = None):
+    """The steps of :func:`_ascend` as a generator: it yields the motions (n, 6) whose inner maxima it
+    needs and is sent ``_margins`` of them (see :func:`_run_lanes`); it returns (u, value, g, x).
+    ``known`` is read at every check (a lane may see the points of the lanes beside it); ``at``, when
+    given, is kept holding this lane's current motion and value.  ``beaten(v)``, when given, says whether
+    a value ``v`` is below what another lane has already reached: a curved-region crawl (no Newton attempt
+    left) stops when twice what it can still gain (:func:`_crawl_reach`: its gains shrink
+    geometrically) would leave it beaten, as the planar SQP drops a start that cannot catch up."""
+    G, X = yield u[None]
     val = float(G.min())
     curved = bool(P.curved) and rho > 0.0
     newton_left = 2
     just_newton = False  # the last step was Newton's: retry it only after the alternation moved on
     slow = since = 0
+    early_left = _EARLY_NEWTON
+    last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
     for _ in range(max_iter):
+        if at is not None:
+            at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
-        Gn, Xn = _margins(P, un[None], rho)
+        Gn, Xn = yield un[None]
         vn = float(Gn.min())
         if any(float(np.linalg.norm(un - k)) < 1e-6 for k in known):
             if vn > val:
@@ -392,12 +451,20 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         gain = vn - val
         if vn > val:
             u, val, G, X = un, vn, Gn, Xn
-        if rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton:
-            newton_left -= 1
-            got = _newton_step(P, u, val, G[0], X[0], rho)
+        early = curved and early_left > 0 and not stop and not just_newton and gain > _NEWTON_GAIN * P.scale
+        if early or (rho > 0.0 and newton_left > 0 and (stop or gain <= _NEWTON_GAIN * P.scale) and not just_newton):
+            if early:
+                early_left -= 1
+            else:
+                newton_left -= 1
+            got = yield from _newton_steps(P, u, val, G[0], X[0], rho)
             if got is not None and got[1] > val + tol:
-                u, val, G, X = got
+                u, val, G, X, settled = got
                 just_newton = True
+                if curved and any(float(np.linalg.norm(u - k)) < 1e-6 for k in known):
+                    break  # Newton landed on an earlier ascent's end point (as above for the alternation)
+                if curved and settled:
+                    break  # the next alternation cannot gain (see _newton_steps)
                 continue
         just_newton = just_newton and gain <= 1e-9 * P.scale
         if stop:
@@ -408,12 +475,42 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         since = since + 1 if curved and newton_left == 0 else 0
         if slow >= 4 or since > _CRAWL_ITERS:
             break
+        if since and beaten is not None and beaten(val + 2.0 * _crawl_reach(gain, last_gain, _CRAWL_ITERS + 1 - since)):
+            break
+        last_gain = gain
+    if at is not None:
+        at[:] = []
     return u, val, G[0], X[0]
 
 
+def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
+    """What ``left`` more alternations of a crawl can add at most if its gains keep shrinking by the
+    ratio of the last two (``gain`` after ``last_gain``), or, when they do not shrink, stay at ``gain``:
+    ``gain * min(left, q / (1 - q))``."""
+    gain = max(gain, 0.0)
+    q = gain / last_gain if last_gain > 0 else math.inf
+    return gain * (min(left, q / (1.0 - q)) if q < 1.0 else left)
+
+
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
-    """:func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
-    the minimum of g; returns (u, value, G, X) after the exact inner maximisation, or None."""
+    r""":func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
+    the minimum of g; returns (u, value, G, X, settled) after the exact inner maximisation, or None.
+
+    ``settled``: the fixed-contact problem at the new worst positions has its global optimum at u, so
+    the next alternation cannot gain.  For fixed positions every :math:`\zeta_i` is concave in u (a
+    linear function minus a norm of one), so :math:`\max t` s.t. :math:`\zeta_i(u)\ge t`,
+    :math:`\|u\|\le 1` is convex; Newton's point satisfies its KKT conditions (multipliers
+    :math:`\lambda \ge 0`, subgradients :math:`\|w\|\le 1` at a cone's apex, :math:`\nu > 0` for the
+    ball) when the exact inner maximisation returns the same worst positions (within ``_SAME_POINT``
+    times rho: the same maximisers, Newton's located to its finite-difference accuracy, ~1e-8 on the
+    pipe, which moves the fixed-contact optimum by far less than the ascent's tolerance), and with
+    :math:`t > 0` the ball's optimum is on the sphere."""
+    return _run_lanes(P, rho, [_newton_steps(P, u, val, g, x, rho)])[0]
+
+
+def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
+    """:func:`_newton_step` as a generator (it yields the motions whose inner maxima it needs, see
+    :func:`_run_lanes`)."""
     geoms = [("curved", _patch(P, i, rho)) if P.surface_regions[i] is not None else ("planar", P.r0[i], P.n[i], P.o[i], P.t[i])
              for i in range(len(P.r0))]
     best = None
@@ -424,20 +521,67 @@ def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.nd
     for band in (1e-6, 1e-3):
         act = tuple(int(i) for i in np.flatnonzero(g <= val + band * P.scale))
         for kink_rtol in (1e-2, 1e-7):
-            if (act, kink_rtol) in tried:
+            kinks = apex_flags(u, x, act, geoms, P.code, rho, kink_rtol)
+            if (act, kinks) in tried:  # the same model as an earlier attempt: the same outcome
                 continue
-            tried.append((act, kink_rtol))
-            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kink_rtol=kink_rtol)
+            tried.append((act, kinks))
+            info: dict = {}
+            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks=kinks, info=info)
             if un is not None:
                 break
         if un is None:
             continue
-        Gn, Xn = _margins(P, un[None], rho)
+        Gn, Xn = yield un[None]
         vn = float(Gn.min())
         if vn > val and (best is None or vn > best[1]):
-            best = (un, vn, Gn, Xn)
+            pos = _positions(P, Xn[0])
+            settled = vn > 0.0 and info["t"] > 0.0 and info["nu"] > 0.0 and all(
+                float(np.linalg.norm(r - pos[i])) <= _SAME_POINT * rho for i, r in info["points"].items())
+            best = (un, vn, Gn, Xn, settled)
             break
     return best
+
+
+def _ascend_together(P: _Problem, starts: list, rho: float, max_iter: int, tol: float, ends: list) -> list:
+    """Curved regions: the ascents from ``starts`` side by side (:func:`_run_lanes`).  As when they run
+    one after the other, a lane stops when it reaches a point already covered: an end in ``ends``, the
+    end of a lane that has finished, or the current point of an earlier lane still running (from there
+    that lane carries on, its value already at least this one's); a crawling lane also stops when it
+    cannot catch up with another (see :func:`_ascent`)."""
+    n = len(starts)
+    at: list[list] = [[] for _ in range(n)]
+    done: list = []
+    reached = [-math.inf]  # the best value of a finished lane
+
+    class _Covered:
+        """The points lane ``j`` checks against (read afresh at every check)."""
+
+        def __init__(self, j: int) -> None:
+            self.j = j
+
+        def __iter__(self):
+            yield from ends
+            yield from done
+            for i in range(self.j):
+                yield from at[i][:1]
+
+    def beaten(j: int) -> Callable[[float], bool]:
+        """Whether a value is below the best of a finished lane or the current value of another lane
+        (values only rise along an ascent: that lane ends at least there)."""
+        return lambda v: v < max([reached[0]] + [a[1] for i, a in enumerate(at) if i != j and a]) - tol
+
+    lanes = [_ascent(P, u0, rho, max_iter, tol, _Covered(j), at[j], beaten(j)) for j, u0 in enumerate(starts)]
+    wrapped = [_recording(lane, done, reached) for lane in lanes]
+    return _run_lanes(P, rho, wrapped)
+
+
+def _recording(lane, done: list, reached: list):
+    """Pass a lane's requests through; when it finishes, append its end motion to ``done`` and raise
+    ``reached[0]`` to its value."""
+    res = yield from lane
+    done.append(res[0])
+    reached[0] = max(reached[0], res[1])
+    return res
 
 
 def _axis_seeds(P: _Problem, rho: float, points: int = 16) -> np.ndarray:
@@ -703,9 +847,14 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
                     best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
         if starts:
             method = "sample+sqp+alternating-ascent"
-    for u0 in starts:
-        u, val, g, x = _ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends)
-        ends.append(u)
+    if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
+        results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
+    else:
+        results = []
+        for u0 in starts:
+            results.append(_ascend(P, u0, rho, max_iter, 1e-15 * P.scale, ends))
+            ends.append(results[-1][0])
+    for u, val, g, x in results:
         if best is None or val > best[1]:
             best = (u, val, g, x)
     u, val, g, x = best  # type: ignore[misc]
