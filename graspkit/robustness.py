@@ -118,6 +118,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -232,7 +233,18 @@ def _resolve(source: Any, regions: Any = None) -> tuple[Grasp, tuple]:
         grasp = source
     else:
         raise SpecError(f"source: must be a GraspFile or a Grasp, got {type(source).__name__}")
-    return grasp, (contact_regions(source) if regions is None else tuple(regions))
+    if regions is not None:
+        return grasp, tuple(regions)
+    regs = _REGIONS.get(source)
+    if regs is None:
+        regs = _REGIONS[source] = contact_regions(source)
+    return grasp, regs
+
+
+#: The contact regions of the sources seen (both classes are frozen and compare by identity; the
+#: regions are frozen too), so that repeated calls on one grasp (Algorithms 2-3, curves) build them
+#: once: on the pipe of paper 003 that was 5 % of a run of Algorithm 1.
+_REGIONS: "weakref.WeakKeyDictionary[Any, tuple]" = weakref.WeakKeyDictionary()
 
 
 # ----------------------------------------------------------------------------- inner problem

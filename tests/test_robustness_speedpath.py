@@ -96,3 +96,14 @@ def test_seeded_random_grasps_above_previous_dense(index, rho, previous_dense, n
     assert res.zeta_star > previous_dense + 3e-4
     vals = attained(g, res.motion, res.worst_contacts, 1.0)
     assert vals.min() == pytest.approx(res.zeta_star, abs=1e-9)
+
+
+def test_regions_built_once_per_source(wedge_file):
+    # the contact regions of a source are built once (a cache keyed by the source object); another
+    # object with the same contacts gets its own, and both give the same answer
+    a = robustness._resolve(wedge_file)[1]
+    assert robustness._resolve(wedge_file)[1] is a
+    other = load_grasp_file(EXAMPLES / "wedge.yaml")
+    b = robustness._resolve(other)[1]
+    assert b is not a and len(b) == len(a)
+    assert zeta_star(other, 2.0).zeta_star == zeta_star(wedge_file, 2.0).zeta_star
