@@ -275,6 +275,37 @@ def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
     return alpha
 
 
+def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 2, chunk: int = 4,
+                      halvings: int = 60) -> np.ndarray:
+    """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
+    ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
+    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
+    (K, N).  The first call evaluates ``0`` and the ``first`` longest steps, the next ones ``chunk``
+    shorter steps each, until every problem in ``todo`` has its step: the same steps as one trial per
+    call, in fewer (numpy-overhead bound) calls."""
+    N = len(dec)
+    alpha = np.ones(N)
+    todo = todo.copy()
+    f0 = None
+    j = 0
+    while j < halvings and todo.any():
+        k = min(first if f0 is None else chunk, halvings - j)
+        al = np.ldexp(1.0, -np.arange(j, j + k))
+        A = np.broadcast_to(al[:, None], (k, N))
+        if f0 is None:
+            ft = fun(np.vstack([np.zeros((1, N)), A]))
+            f0, ft = ft[0], ft[1:]
+        else:
+            ft = fun(A)
+        good = np.isfinite(ft) & (ft <= f0 - 0.25 * A * dec + 1e-13 * np.abs(f0)) & todo
+        hit = good.any(0)
+        alpha[hit] = al[good.argmax(0)[hit]]
+        todo &= ~hit
+        j += k
+    alpha[todo] = 0.0
+    return alpha
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -296,34 +327,37 @@ class _Batch:
 
     # -- quantities --------------------------------------------------------------------------
     def _phi(self, g):
+        """The rotation (..., N, 3) at the variables ``g`` (..., N, p)."""
         if self.joint:
-            return self.phi0 + np.einsum("nkj,nj->nk", self.B, g[:, 3:5])
+            return self.phi0 + np.einsum("nkj,...nj->...nk", self.B, g[..., 3:5])
         return self.phi0
 
     def _parts(self, g, x):
-        """Cone arguments a (N, m), y (N, m, 3), spin linear arguments (N, m, 2), ball args."""
+        """Cone arguments a (..., N, m), y (..., N, m, 3), spin linear arguments (..., N, m, 2), ball args
+        (..., N), at ``g`` (..., N, p) and ``x`` (..., N, m, 2) (leading axes: several points at once)."""
         D = self.D
-        e, th = g[:, 0:3], g[:, -1]
+        e, th = g[..., 0:3], g[..., -1]
         phi = self._phi(g)
-        r = D.R0[None] + x[..., 0:1] * D.o[None] + x[..., 1:2] * D.t[None]  # (N, m, 3)
-        delta = e[:, None, :] + _cross(phi[:, None, :], r)
-        qn = np.einsum("nmk,mk->nm", delta, D.n)
-        qo = np.einsum("nmk,mk->nm", delta, D.o)
-        qt = np.einsum("nmk,mk->nm", delta, D.t)
+        r = D.R0 + x[..., 0:1] * D.o + x[..., 1:2] * D.t  # (..., N, m, 3)
+        delta = e[..., None, :] + _cross(phi[..., None, :], r)
+        qn = np.einsum("...mk,mk->...m", delta, D.n)
+        qo = np.einsum("...mk,mk->...m", delta, D.o)
+        qt = np.einsum("...mk,mk->...m", delta, D.t)
         qs = phi @ D.n.T
-        a = qn - self.gamma[:, None] * th[:, None] + self.shift[:, None]
+        a = qn - self.gamma[:, None] * th[..., None] + self.shift[:, None]
         y = np.stack([D.mu * qo, D.mu * qt, D.soc_mu_s * qs], axis=-1)
         lin = np.stack([a - D.lin_mu_s * qs, a + D.lin_mu_s * qs], axis=-1)
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
-    def derivatives(self, g, x, tau):
+    def derivatives(self, g, x, tau, parts=None):
         """Gradient and Hessian of the barrier objective, split into per-contact blocks
-        ((N, m, k), (N, m, k, k), k = p + 2) and the global-only part ((N, p), (N, p, p))."""
+        ((N, m, k), (N, m, k, k), k = p + 2) and the global-only part ((N, p), (N, p, p)); ``parts``:
+        :meth:`_parts` at ``(g, x)`` when known."""
         D = self.D
         N, m, p = self.N, D.m, self.p
         k = p + 2
-        a, y, lin, targ, phi, r, e = self._parts(g, x)
+        a, y, lin, targ, phi, r, e = self._parts(g, x) if parts is None else parts
         ith = p - 1
         ix = slice(p, p + 2)
         pn = phi @ D.n.T
@@ -412,10 +446,10 @@ class _Batch:
         Hg[:, 0:3, 0:3] = 2 * np.eye(3)[None] / se[:, None, None] + np.einsum("ni,nj->nij", ge, ge) / (se * se)[:, None, None]
         return gl, Hl, gg, Hg
 
-    def newton(self, g, x, tau):
+    def newton(self, g, x, tau, parts=None):
         """Newton direction (dg, dx) and the squared decrement, shape (N,)."""
         p = self.p
-        gl, Hl, gg, Hg = self.derivatives(g, x, tau)
+        gl, Hl, gg, Hg = self.derivatives(g, x, tau, parts)
         Hxx = Hl[..., p:, p:]
         Hgx = Hl[..., :p, p:]
         gx = gl[..., p:]
@@ -441,7 +475,8 @@ class _Batch:
 
     def step(self, g, x, tau, active):
         """One damped Newton step for the active problems; returns (g, x, decrement^2)."""
-        dg, dx, dec = self.newton(g, x, tau)
+        P0 = self._parts(g, x)
+        dg, dx, dec = self.newton(g, x, tau, P0)
         dg[~active] = 0.0
         dx[~active] = 0.0
         decpos = np.maximum(dec, 0.0)
@@ -453,12 +488,10 @@ class _Batch:
             decpos = decpos * f
         # every argument is a quadratic polynomial in the step length (bilinear in (w, x)): fit it
         # exactly from three evaluations, then the backtracking trials are cheap
-        P0 = self._parts(g, x)
-        P1 = self._parts(g + dg, x + dx)
-        Pm = self._parts(g - dg, x - dx)
+        P1m = self._parts(np.stack([g + dg, g - dg]), np.stack([x + dx, x - dx]))  # both ends at once
 
         def quad(k):
-            q0, q1, qm = P0[k], P1[k], Pm[k]
+            q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
         A, Y, Lq, Tq = quad(0), quad(1), quad(2), quad(3)
@@ -466,8 +499,8 @@ class _Batch:
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
 
-        def f(al):
-            Al = al[:, None]
+        def f(al):  # al (K, N): K trial lengths at once
+            Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
             lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
@@ -477,17 +510,17 @@ class _Batch:
             ny = np.sqrt((y * y).sum(-1))
             sc = (a - ny) * (a + ny)
             nx = np.hypot(xx[..., 0], xx[..., 1])
-            sb = (targ[:, None] - nx) * (targ[:, None] + nx)
+            sb = (targ[..., None] - nx) * (targ[..., None] + nx)
             se = E_BALL**2 - (ee * ee).sum(-1)
-            ok = (a > ny).all(1) & (targ > 0) & (sb > 0).all(1) & (se > 0)
-            ok &= np.where(spin, lin > 0, True).all(axis=(1, 2))
+            ok = (a > ny).all(-1) & (targ > 0) & (sb > 0).all(-1) & (se > 0)
+            ok &= np.where(spin, lin > 0, True).all(axis=(-2, -1))
             with np.errstate(divide="ignore", invalid="ignore"):
-                v = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sb > 0, sb, 1.0)).sum(1)
-                v -= np.log(np.where(spin & (lin > 0), lin, 1.0)).sum(axis=(1, 2))
+                v = -np.log(np.where(sc > 0, sc, 1.0)).sum(-1) - np.log(np.where(sb > 0, sb, 1.0)).sum(-1)
+                v -= np.log(np.where(spin & (lin > 0), lin, 1.0)).sum(axis=(-2, -1))
                 v -= np.log(np.where(se > 0, se, 1.0))
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
-        alpha = _backtrack(f, decpos, active)
+        alpha = _backtrack_trials(f, decpos, active)
         alpha[~active] = 0.0
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
@@ -541,6 +574,21 @@ class _Fixed:
         return Hs, GaGa
 
 
+def _hess_blocks(F, D: StructuralData):
+    """The constant Hessians of :meth:`_Fixed.hessians` split into the blocks the Newton system uses:
+    for ``Hs`` (of a^2 - |y|^2) and ``GaGa`` (of the soft linear pair; ``None`` without one), the
+    global block flattened (N, m, 16), the two columns of the global-x block (N, m, 4) each and the x
+    block (N, m, 3) as (xx11, xx12, xx22)."""
+    Hs, GaGa = F.hessians(D)
+
+    def split(H):
+        N, m = H.shape[:2]
+        return (np.ascontiguousarray(H[..., :4, :4]).reshape(N, m, 16), H[..., :4, 4].copy(), H[..., :4, 5].copy(),
+                np.stack([H[..., 4, 4], H[..., 4, 5], H[..., 5, 5]], axis=-1))
+
+    return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
+
+
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
                  tau_stall=1e-10):
     N, m = len(phi), D.m
@@ -564,7 +612,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             mg = np.minimum(mg, np.where(spin, F.a0 - np.abs(F.lin), np.inf))
         th = mg.min(1) - 1.0
-    Hs, GaGa = F.hessians(D)
+    HB = list(_hess_blocks(F, D))
     done = np.zeros(N, dtype=bool)
     infeasible = np.zeros(N, dtype=bool)
     converged = np.zeros(N, dtype=bool)
@@ -573,13 +621,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    eye2 = np.eye(2)
+    Dn, Do, Dt = D.n[None], D.o[None], D.t[None]
+    muc = mu[..., None]
 
     def flush(sel):
         o = orig[sel]
         out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
         out_tau[o], out_e[o], out_x[o], out_conv[o] = tau[sel], e[sel], x[sel], converged[sel]
         out_shift[o] = F.shift[sel]
+
+    def rehess(sel):
+        new = _hess_blocks(F.subset(np.flatnonzero(sel)), D)
+        for h, hn in zip(HB, new):
+            if h is not None:
+                h[sel] = hn
 
     it = 0
     while not done.all() and it < max_iter:
@@ -589,7 +644,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             k = np.flatnonzero(~done)
             orig, e, th, x, tau, phase = orig[k], e[k], th[k], x[k], tau[k], phase[k]
             done, infeasible, converged = done[k], infeasible[k], converged[k]
-            Hs, GaGa = Hs[k], GaGa[k]
+            HB = [None if h is None else h[k] for h in HB]
             F = F.subset(k)
             N = len(orig)
         x1, x2 = x[..., 0], x[..., 1]
@@ -599,67 +654,79 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         ny = np.sqrt(y0 * y0 + y1 * y1 + F.y2 * F.y2)
         s = (a - ny) * (a + ny)
         inv = 1.0 / s
-        # gradient of s in the local variables
-        gs = np.empty((N, m, 6))
-        gs[..., 0:3] = 2 * a[..., None] * D.n[None] - 2 * mu[..., None] * (y0[..., None] * D.o[None] + y1[..., None] * D.t[None])
-        gs[..., 3] = -2 * a * F.gamma[:, None]
-        gs[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
-        gs[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
-        gl = -gs * inv[..., None]
-        Hl = gs[..., :, None] * gl[..., None, :]
-        Hl *= -inv[..., None, None]
-        Hl -= Hs * inv[..., None, None]
+        # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
+        U = np.empty((N, m, 6))
+        U[..., 0:3] = 2 * a[..., None] * Dn - 2 * muc * (y0[..., None] * Do + y1[..., None] * Dt)
+        U[..., 3] = -2 * a * F.gamma[:, None]
+        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
+        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
+        U *= inv[..., None]
+        gl = -U
         if spin is not None:
             lm = np.where(spin, a - F.lin, 1.0)
             lp = np.where(spin, a + F.lin, 1.0)
             w1 = np.where(spin, 1.0 / lm + 1.0 / lp, 0.0)
             w2 = np.where(spin, 1.0 / lm**2 + 1.0 / lp**2, 0.0)
-            gl[..., 0:3] -= w1[..., None] * D.n[None]
+            gl[..., 0:3] -= w1[..., None] * Dn
             gl[..., 3] += w1 * F.gamma[:, None]
             gl[..., 4] -= w1 * F.ax1
             gl[..., 5] -= w1 * F.ax2
-            Hl += GaGa * w2[..., None, None]
         targ = F.beta * th + F.T
         sb = targ[:, None] ** 2 - (x1 * x1 + x2 * x2)
         ib = 1.0 / sb
         gbt = 2 * (targ * F.beta)[:, None] * ib
-        gbx = -2 * x * ib[..., None]
+        gbx0, gbx1 = -2 * x1 * ib, -2 * x2 * ib
         gl[..., 3] -= gbt
-        gl[..., 4:6] -= gbx
-        Hl[..., 3, 3] += -2 * (F.beta**2)[:, None] * ib + gbt * gbt
-        Hl[..., 4:6, 4:6] += 2 * ib[..., None, None] * eye2 + gbx[..., :, None] * gbx[..., None, :]
-        Hl[..., 3, 4:6] += gbt[..., None] * gbx
-        Hl[..., 4:6, 3] += gbt[..., None] * gbx
+        gl[..., 4] -= gbx0
+        gl[..., 5] -= gbx1
+        # Hessian of the barrier per contact, H = U U^T - Hs / s (+ GaGa w2, + the ball's), in blocks:
+        # global (summed over the contacts), global-x columns, x (2 x 2)
+        Ug, U0, U1 = U[..., :4], U[..., 4], U[..., 5]
+        S = np.swapaxes(Ug, 1, 2) @ Ug
+        S += (-inv[:, None, :] @ HB[0]).reshape(N, 4, 4)
+        Hg0 = Ug * U0[..., None] - inv[..., None] * HB[1]
+        Hg1 = Ug * U1[..., None] - inv[..., None] * HB[2]
+        Cxx = HB[3]
+        h00 = U0 * U0 - inv * Cxx[..., 0] + 2 * ib + gbx0 * gbx0
+        h01 = U0 * U1 - inv * Cxx[..., 1] + gbx0 * gbx1
+        h11 = U1 * U1 - inv * Cxx[..., 2] + 2 * ib + gbx1 * gbx1
+        if spin is not None:
+            S += (w2[:, None, :] @ HB[4]).reshape(N, 4, 4)
+            Hg0 += w2[..., None] * HB[5]
+            Hg1 += w2[..., None] * HB[6]
+            h00 += w2 * HB[7][..., 0]
+            h01 += w2 * HB[7][..., 1]
+            h11 += w2 * HB[7][..., 2]
+        S[:, 3, 3] += (gbt * gbt - 2 * (F.beta**2)[:, None] * ib).sum(1)
+        Hg0[..., 3] += gbt * gbx0
+        Hg1[..., 3] += gbt * gbx1
         # global part: objective and the epsilon ball; Schur complement of the x blocks
         gg = gl[..., :4].sum(1)
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        S = Hl[..., :4, :4].sum(1)
         S[:, 0:3, 0:3] += 2 * np.eye(3) / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
-        h00, h01, h11 = Hl[..., 4, 4], Hl[..., 4, 5], Hl[..., 5, 5]
         det = h00 * h11 - h01 * h01
-        Inv = np.empty((N, m, 2, 2))
-        Inv[..., 0, 0] = h11 / det
-        Inv[..., 1, 1] = h00 / det
-        Inv[..., 0, 1] = Inv[..., 1, 0] = -h01 / det
-        Hgx = Hl[..., :4, 4:]
-        gx = gl[..., 4:]
-        HgxI = Hgx @ Inv
-        S -= (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
-        rhs = -(gg - (HgxI @ gx[..., None])[..., 0].sum(1))
+        i00, i01, i11 = h11 / det, -h01 / det, h00 / det
+        HI0 = Hg0 * i00[..., None] + Hg1 * i01[..., None]  # (Hgx Hxx^-1) columns
+        HI1 = Hg0 * i01[..., None] + Hg1 * i11[..., None]
+        S -= np.swapaxes(HI0, 1, 2) @ Hg0 + np.swapaxes(HI1, 1, 2) @ Hg1
+        gx0, gx1 = gl[..., 4], gl[..., 5]
+        rhs = -(gg - (HI0 * gx0[..., None] + HI1 * gx1[..., None]).sum(1))
         try:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
             dg = (np.linalg.pinv(S) @ rhs[..., None])[..., 0]
-        dx = -(Inv @ (gx + (np.swapaxes(Hgx, -1, -2) @ dg[:, None, :, None])[..., 0])[..., None])[..., 0]
-        dec = -(gg * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        q0 = gx0 + (Hg0 @ dg[:, :, None])[..., 0]
+        q1 = gx1 + (Hg1 @ dg[:, :, None])[..., 0]
+        dx1, dx2 = -(i00 * q0 + i01 * q1), -(i01 * q0 + i11 * q1)
+        dec = -(gg * dg).sum(1) - (gx0 * dx1 + gx1 * dx2).sum(1)
         active = ~done
         dg[done] = 0.0
-        dx[done] = 0.0
+        dx1[done] = 0.0
+        dx2[done] = 0.0
         # line search: every argument is affine along the step, so each trial is a few (N, m) polynomials
         de, dth = dg[:, 0:3], dg[:, 3]
-        dx1, dx2 = dx[..., 0], dx[..., 1]
         da = de @ n_ + F.ax1 * dx1 + F.ax2 * dx2 - (F.gamma * dth)[:, None]
         dy0 = mu * (de @ o_) - F.k * dx2
         dy1 = mu * (de @ t_) + F.k * dx1
@@ -671,27 +738,27 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         e1 = -2 * (e * de).sum(1)
         e2 = -(de * de).sum(1)
 
-        def barrier(al):
-            A = al[:, None]
+        def barrier(al):  # al (K, N): K trial lengths at once
+            A = al[..., None]
             sc = s + A * (c1 + A * c2)
             aa = a + A * da
             sbb = sb + A * (b1 + A * b2)
             see = se + al * (e1 + al * e2)
-            ok = (aa > 0).all(1) & (sc > 0).all(1) & (sbb > 0).all(1) & (see > 0) & (targ + al * dtg > 0)
+            ok = (aa > 0).all(-1) & (sc > 0).all(-1) & (sbb > 0).all(-1) & (see > 0) & (targ + al * dtg > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
-                f = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sbb > 0, sbb, 1.0)).sum(1)
+                f = -np.log(np.where(sc > 0, sc, 1.0)).sum(-1) - np.log(np.where(sbb > 0, sbb, 1.0)).sum(-1)
                 f -= np.log(np.where(see > 0, see, 1.0))
                 if spin is not None:
                     lmm, lpp = aa - F.lin, aa + F.lin
-                    ok &= np.where(spin, (lmm > 0) & (lpp > 0), True).all(1)
-                    f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(1)
+                    ok &= np.where(spin, (lmm > 0) & (lpp > 0), True).all(-1)
+                    f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(-1)
             return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
 
-        alpha = _backtrack(barrier, np.maximum(dec, 0.0), active)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
-        x = x + alpha[:, None, None] * dx
+        x = x + alpha[:, None, None] * np.stack([dx1, dx2], axis=-1)
         # phase 1 -> 2 as soon as w > 0
         sw = active & (phase == 1) & (th > 0)
         if sw.any():
@@ -701,7 +768,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[sw] = np.maximum(th[sw], 1e-3) / nu
             dec[sw] = np.inf
-            Hs[sw], GaGa[sw] = _rehess(F, D, sw)
+            rehess(sw)
         cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
         p1 = cen & (phase == 1)
         # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
@@ -715,7 +782,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             t0 = np.hypot(x[deg, :, 0], x[deg, :, 1]).max(1)
             th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[deg] = np.maximum(th[deg], 1e-3) / nu
-            Hs[deg], GaGa[deg] = _rehess(F, D, deg)
+            rehess(deg)
             cen &= ~deg
             p1 &= ~deg
         inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
@@ -730,11 +797,6 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     flush(np.ones(N, dtype=bool))
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
-
-
-def _rehess(F, D, sel):
-    Hs, GaGa = F.subset(np.flatnonzero(sel)).hessians(D)
-    return Hs, GaGa
 
 
 @dataclass
@@ -782,8 +844,10 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     abandons those that can no longer beat it), and, before, once it exceeds the best current ``t`` of
     all candidates by more than ``travel_rtol`` (a heuristic: it would have to travel to another
     valley to win).
-    Returns the unit directions (K, 3), a mask of the candidates that reached ``tau_min`` centred,
-    their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
+    Returns the unit directions (K, 3), a mask of the candidates that reached ``tau_min`` centred at
+    every stage (one that moved on after ``stage_limit`` steps without centring is not counted: on
+    the degenerate minima of grasps 17 and 23 the joint solve creeps towards a point it cannot
+    attain, and may still reach ``tau_min``), their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
     and the number of Newton iterations."""
     phi0 = sol.phi[idx]
     K = len(idx)
@@ -800,6 +864,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     done = np.zeros(K, dtype=bool)
     finished = np.zeros(K, dtype=bool)
     stage_its = np.zeros(K, dtype=int)
+    forced = np.zeros(K, dtype=bool)  # a stage left uncentred (stage_limit): not a converged local solve
     it = 0
     while not done.all() and it < max_iter:
         it += 1
@@ -811,6 +876,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
             if finished.any():
                 done |= stuck
             else:
+                forced |= stuck & (tau > tau_min)
                 cen |= stuck & (tau > tau_min)
         fin = cen & (tau <= tau_min)
         done |= fin
@@ -840,7 +906,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     nrm = np.linalg.norm(phi, axis=1)
     # unit phi: e and the cone arguments scale by 1 / |phi|, and so does the relaxation
     warm = (g[:, 0:3] / nrm[:, None], g[:, 5].copy(), x, tau, bt.shift / nrm)
-    return phi / nrm[:, None], finished, g[:, 5].copy(), warm, it
+    return phi / nrm[:, None], finished & ~forced, g[:, 5].copy(), warm, it
 
 
 @dataclass

@@ -264,16 +264,18 @@ def test_random_grasp_bracket(index):
 
 
 def test_grasp17_degenerate_minimum():
-    # The search without its step 6 returns 1.598 and the dense one 1.3885; the true minimum is a degenerate motion:
-    # a rotation about an axis through two moved hard contacts (delta_i = 0, zeta_i = 0 exactly), which no
-    # strictly feasible point attains, so both structural searches miss it.  The bracket closes on it.
+    # The search without its step 6 returns 1.202 (1.598 before the joint solve's line search took several
+    # trial steps per call: its creeping iteration towards the degenerate point depends on rounding) and the
+    # dense one 1.3885; the true minimum is a degenerate motion: a rotation about an axis through two moved
+    # hard contacts (delta_i = 0, zeta_i = 0 exactly), which no strictly feasible point attains, so both
+    # structural searches miss it.  The bracket closes on it.
     g = seeded_planar_face_grasp(17)
     P, D = _data(g)
     cap = 1.05 * 10.0 / D.L
     rtol = 5e-2
     res = bd.certify(D, cap, rtol=rtol)
     assert res.converged and res.upper - res.lower <= rtol * res.upper
-    assert res.upper <= 0.7593 < DENSE[17] < st.search(D, cap, polish_starts=False).value  # without step 6
+    assert res.upper <= 0.7593 < min(DENSE[17], st.search(D, cap, polish_starts=False).value)  # without step 6
     _check_attained(g, P, res)
     # Clarabel at the returned direction, from the definitions: v(phi) lies in the bracket
     v_ref = v_clarabel_scaled(D, res.phi, cap) * D.L
