@@ -12,7 +12,7 @@ started right after this one's, and printed side by side: time ratios old / new 
 relative differences of value, eps, phi (search) and of zeta*, the margins and the verdict
 (force_closure).
 
-Run:  PYTHONPATH=. /tmp/venv/bin/python bench/bench_seeds.py [--repeat R] [--baseline PATH]
+Run:  PYTHONPATH=. /tmp/venv/bin/python bench/bench_seeds.py [--repeat R] [--baseline PATH] [--cases NAME ...]
 """
 
 from __future__ import annotations
@@ -53,12 +53,14 @@ def _cases():
     return out
 
 
-def measure(repeat: int) -> dict:
+def measure(repeat: int, only: list[str] | None = None) -> dict:
     from graspkit import _rho_s_structural as st
     from graspkit.closure import force_closure
 
     res = {}
     for name, D, cap, kw, grasp in _cases():
+        if only and name not in only:
+            continue
         best = np.inf
         for _ in range(repeat):
             c = time.process_time()
@@ -89,16 +91,18 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline", help="a checkout whose graspkit is measured too (subprocess)")
+    ap.add_argument("--cases", nargs="*", help="only these cases (wedge-seed, wedge-rho_s, grasp7, ...)")
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.json:
-        print(json.dumps(measure(args.repeat)))
+        print(json.dumps(measure(args.repeat, args.cases)))
         return
-    new = measure(args.repeat)
+    new = measure(args.repeat, args.cases)
     old = None
     if args.baseline:
         env = dict(os.environ, PYTHONPATH=str(Path(args.baseline).resolve()))
-        run = subprocess.run([sys.executable, __file__, "--json", "--repeat", str(args.repeat)], env=env,
+        run = subprocess.run([sys.executable, __file__, "--json", "--repeat", str(args.repeat)] +
+                             (["--cases", *args.cases] if args.cases else []), env=env,
                              capture_output=True, text=True, check=True)
         old = json.loads(run.stdout.strip().splitlines()[-1])
     tot = {"so": 0.0, "sn": 0.0, "fo": 0.0, "fn": 0.0}

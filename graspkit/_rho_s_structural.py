@@ -28,7 +28,12 @@ A log-barrier path-following Newton method on ``z = (epsilon, t, x_1..x_m)`` in 
 unit size (lengths divided by ``L = max_i ||r_0i - c||``, ``c`` the centroid of the nominal
 contacts; ``epsilon`` is then the translation of the centroid).  The Newton system is
 block-arrow (each ``x_i`` couples only with ``epsilon`` and ``t``): the ``x_i`` blocks (2 x 2) are
-eliminated by a Schur complement, leaving a 4 x 4 system per problem.  Phase 1 maximises ``w``
+eliminated by a Schur complement, leaving a 4 x 4 system per problem.  The Hessian of every barrier term
+:math:`-\log s` is :math:`\nabla s\nabla s^T/s^2 - \nabla^2 s/s` with a constant :math:`\nabla^2 s`
+(:math:`\delta_i` is affine at a fixed rotation), so the blocks of the Schur complement are built
+directly (batched outer products and one contraction over the contacts, no per-contact 6 x 6
+Hessians), and the line search evaluates its trial steps several at a time (every argument is a
+polynomial in the step length): the same Newton iterates, in fewer numpy calls.  Phase 1 maximises ``w``
 subject to :math:`d_n - w \ge \|y\|`, :math:`\|x_i\| \le T` (``T`` the cap, slightly above the upper
 end of the search) from ``epsilon = 0, x = 0``; as soon as ``w > 0`` the point is strictly feasible
 for phase 2 (``min t``); when the barrier bound :math:`w^* \le w + 2\nu\tau` is negative the
@@ -55,7 +60,14 @@ Search over the sphere
 2. Screen: every model has :math:`\zeta_i \le d_n`, so the frictionless relaxation is a closed-form
    lower bound of ``v`` (:func:`relaxed_lower_bound`, Farkas' lemma over the generators of
    :math:`\{y\ge0: \sum y_in_i = 0\}`, enumerated once); directions whose bound exceeds the cap are
-   dropped unsolved (on the wedge at kappa = 1: 270 of the 300 + 48).
+   dropped unsolved (on the wedge at kappa = 1: 195 of the 300 + 48 with the cap 1.05 rho^U of
+   :func:`graspkit.robustness._structural_seed`).  A second bound relaxes each cone with friction to
+   ``friction_sides`` half-spaces :math:`d_n \ge \mu\,\xi^T(d_o, d_t)` (:func:`friction_lower_bound`, the
+   same Farkas argument over the generators of its rows, enumerated once per grasp when there are at
+   most ``max_friction_rows`` rows); the directions it proves infeasible below the cap (even with the
+   relaxation phase 1 may apply, ``zeta_i >= -3 nu tau_stall``) keep their place among the neighbours
+   with ``v = inf``, unsolved (on the wedge: 93 of the remaining 153, whose phase-1 solves cost a third
+   of the coarse step; the answer is the same, tests/test_structural_speed.py).
 3. Coarse: ``v`` of the rest by the batched barrier to ``coarse_tau``.
 4. Local: the sample points that are minima of ``v`` among their ``neighbours`` nearest sample
    points (the best ``n_local``) are refined together by a *joint* barrier Newton method over
@@ -64,8 +76,9 @@ Search over the sphere
    non-convex problem :math:`\min\max_i\|x_i\|` s.t. :math:`\zeta_i(u, x_i) \ge 0`, started from the
    convex solutions; its Hessian is made positive definite by a shift of its Schur complement.
    Candidates that cannot come near the best current (attained) value are abandoned (heuristic).
-   When the best candidate does not converge, the local solves are restarted once from convex
-   solutions centred to ``retry_tau``.
+   When the best candidate does not converge (it does not reach ``tau_min``, or it left a barrier stage
+   uncentred after ``stage_limit`` steps: a creeping approach to a degenerate point, grasps 17 and 23),
+   the local solves are restarted once from convex solutions centred to ``retry_tau``.
 5. Final: ``v`` is re-solved at the refined directions by the convex method (warm started), to
    ``tau_min``.
 6. Degenerate and stalled minima (:func:`_polished`).  (a) For each pair of hard contacts, rotations
@@ -131,6 +144,12 @@ class StructuralData:
     c: np.ndarray
     L: float
     rays: np.ndarray | None = None  # (V, m): generators of {y >= 0 : N^T y = 0} (the screen), or None
+    # the friction screen (friction_lower_bound): contact (J,) and in-face direction (J, 2) of each relaxed
+    # row, the generators (V, J) of {y >= 0 : sum_j y_j N_j = 0} and their residuals |sum_j y_j N_j| (V,)
+    frow: np.ndarray | None = None
+    fxi: np.ndarray | None = None
+    frays: np.ndarray | None = None
+    fres: np.ndarray | None = None
 
     @property
     def m(self) -> int:
@@ -154,14 +173,96 @@ def structural_data(r0, n, o, t, code, mu, mu_s) -> StructuralData:
     mu = np.where(code == 0, 0.0, np.asarray(mu, dtype=float))
     ms = np.asarray(mu_s, dtype=float) / L
     n = np.asarray(n, float)
+    o, t = np.asarray(o, float), np.asarray(t, float)
+    frow, fxi, frays, fres = _friction_screen_data(n, o, t, mu)
     return StructuralData(
-        n=n, o=np.asarray(o, float), t=np.asarray(t, float), R0=(r0 - c) / L, mu=mu,
+        n=n, o=o, t=t, R0=(r0 - c) / L, mu=mu,
         soc_mu_s=np.where(code == 2, ms, 0.0), lin_mu_s=np.where(code == 3, ms, 0.0), spin_lin=code == 3, c=c, L=L,
         rays=_normal_rays(n) if len(n) <= max_screen_contacts else None,
+        frow=frow, fxi=fxi, frays=frays, fres=fres,
     )
 
 
 max_screen_contacts = 14
+#: the friction screen relaxes each cone with friction to the most half-spaces of ``friction_sides`` that keep
+#: the rows at most ``max_friction_rows`` (the enumeration of the generators grows as rows^4), else it is skipped
+friction_sides = (4, 3, 2)
+max_friction_rows = 16
+
+
+def _friction_screen_data(n, o, t, mu):
+    r"""Rows of the polyhedral relaxation of :func:`friction_lower_bound`: one per frictionless contact
+    (:math:`\xi = 0`) and ``k`` per contact with friction (:math:`\xi` at ``k`` equal angles on the unit
+    circle, ``k`` from ``friction_sides``), with the generators of :math:`\{y\ge0: \sum_j y_jN_j = 0\}`,
+    :math:`N_j = n_i - \mu_i(\xi_1o_i + \xi_2t_i)` (:func:`_cone_generators`) and their residuals.
+    ``(None,) * 4`` when there are too many rows or no friction (the frictionless screen is the bound then)."""
+    fric = mu > 0
+    nf = int(fric.sum())
+    fits = [k for k in friction_sides if (len(mu) - nf) + k * nf <= max_friction_rows]
+    if not nf or not fits:
+        return None, None, None, None
+    k = fits[0]
+    th = 2 * np.pi * np.arange(k) / k
+    circle = np.column_stack([np.cos(th), np.sin(th)])
+    frow = np.concatenate([np.full(k if f else 1, i) for i, f in enumerate(fric)])
+    fxi = np.concatenate([circle if f else np.zeros((1, 2)) for f in fric])
+    N = n[frow] - mu[frow, None] * (fxi[:, 0:1] * o[frow] + fxi[:, 1:2] * t[frow])
+    rays = _cone_generators(N)
+    return frow, fxi, rays, np.linalg.norm(rays @ N, axis=1)
+
+
+def _cone_generators(N: np.ndarray, tol: float = 1e-10) -> np.ndarray:
+    """Generators (V, J) of the cone {y >= 0 : sum_j y_j N_j = 0} (rows N (J, 3)), each scaled to sum 1:
+    the extreme rays, of supports of 2..4 rows (as :func:`_normal_rays`; the square systems of the
+    4-row supports solved directly).  Any of them is a valid Farkas multiplier; a missed one would only
+    weaken the bound."""
+    J = len(N)
+    out = [_cone_generators_k(N, k, tol) for k in (2, 3)]
+    subs = _subsets(J, 4)
+    A = np.concatenate([np.swapaxes(N[subs], 1, 2), np.ones((len(subs), 1, 4))], axis=1)  # (S, 4, 4)
+    scale = np.prod(np.linalg.norm(A, axis=1), axis=1)
+    ok = np.abs(np.linalg.det(A)) > 1e-9 * scale
+    if ok.any():
+        y = np.linalg.solve(A[ok], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (int(ok.sum()), 4))[..., None])[..., 0]
+        good = y.min(1) > tol
+        full = np.zeros((int(good.sum()), J))
+        np.put_along_axis(full, subs[ok][good], y[good], axis=1)
+        out.append(full)
+    return np.vstack(out)
+
+
+_SUBSETS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _subsets(J: int, k: int) -> np.ndarray:
+    """The ``k``-element subsets of ``range(J)`` as rows (S, k), cached."""
+    import itertools
+
+    hit = _SUBSETS.get((J, k))
+    if hit is None:
+        hit = _SUBSETS[(J, k)] = np.array(list(itertools.combinations(range(J), k)), dtype=int).reshape(-1, k)
+    return hit
+
+
+def _cone_generators_k(N: np.ndarray, k: int, tol: float) -> np.ndarray:
+    """The generators of :func:`_cone_generators` with a support of ``k`` rows (least squares on the
+    ``k``-row subsets of full column rank), shape (V, J)."""
+    J = len(N)
+    subs = _subsets(J, k)
+    if len(subs) == 0:
+        return np.zeros((0, J))
+    b = np.array([0.0, 0.0, 0.0, 1.0])
+    A = np.concatenate([np.swapaxes(N[subs], 1, 2), np.ones((len(subs), 1, k))], axis=1)  # (S, 4, k)
+    G = np.swapaxes(A, 1, 2) @ A
+    ok = np.linalg.det(G) > tol * np.prod(np.einsum("sii->si", G), axis=1)  # full column rank
+    if not ok.any():
+        return np.zeros((0, J))
+    A, G, subs = A[ok], G[ok], subs[ok]
+    y = np.linalg.solve(G, (np.swapaxes(A, 1, 2) @ b)[..., None])[..., 0]
+    good = (np.abs(A @ y[..., None] - b[:, None])[..., 0].max(1) < 1e-9) & (y.min(1) > tol)
+    full = np.zeros((int(good.sum()), J))
+    np.put_along_axis(full, subs[good], y[good], axis=1)
+    return full
 
 
 def _normal_rays(n: np.ndarray, tol: float = 1e-10) -> np.ndarray:
@@ -208,6 +309,38 @@ def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
     na = np.hypot(phi @ D.t.T, phi @ D.o.T)
     num = -(c0 @ D.rays.T)
     den = na @ D.rays.T
+    pos = den > 1e-12
+    lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
+    return lb.max(1)
+
+
+def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0) -> np.ndarray:
+    r"""A lower bound of v(phi) (scaled units), shape (N,): the polyhedral relaxation of the cones.
+
+    Every model has :math:`\zeta_i \le d_n - \mu_i\|(d_o, d_t)\| \le d_n - \mu_i\,\xi^T(d_o, d_t)` for every unit
+    :math:`\xi`, so with the rows ``j = (i, xi)`` of ``D`` (``xi = 0`` for a frictionless contact) each
+    :math:`N_j^T\varepsilon + c_j + g_j^Tx_i \ge -r` (``r = relax``: every :math:`\zeta_i \ge 0` relaxed to
+    :math:`\ge -r`) must hold with :math:`\|x_i\| \le v`, hence :math:`c_j + r + v\|g_j\| \ge -N_j^T\varepsilon`
+    (each row choosing its own :math:`x_i`: a further relaxation).  By Farkas' lemma over the generators
+    ``y`` of :math:`\{y\ge0: \sum_j y_jN_j = 0\}`,
+    :math:`v \ge -\sum_j y_j(c_j + r) / \sum_j y_j\|g_j\|` (``inf`` when the denominator vanishes and the
+    numerator is positive), here less :math:`E\,|\sum_j y_jN_j| / \sum_j y_j\|g_j\|` for the rounding of the
+    generators (``E`` the radius of the epsilon ball of the barrier problems, which holds every
+    translation they consider).  ``-inf`` (no bound) when ``D`` has no friction rows."""
+    if D.frays is None or len(D.frays) == 0:
+        return np.full(len(phi), -np.inf)
+    i, xi = D.frow, D.fxi
+    mu = D.mu[i]
+    pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
+    a0 = np.einsum("nmk,mk->nm", pr, D.n)[:, i]
+    bo = np.einsum("nmk,mk->nm", pr, D.o)[:, i]
+    bt = np.einsum("nmk,mk->nm", pr, D.t)[:, i]
+    pn, po, pt = (phi @ D.n.T)[:, i], (phi @ D.o.T)[:, i], (phi @ D.t.T)[:, i]
+    c = a0 - mu * (xi[:, 0] * bo + xi[:, 1] * bt) + relax
+    # x-gradient of d_n - mu xi . (d_o, d_t): (-phi.t, phi.o) - mu (xi_1 (0, -phi.n) + xi_2 (phi.n, 0))
+    g = np.hypot(-pt - mu * xi[:, 1] * pn, po + mu * xi[:, 0] * pn)
+    num = -(c @ D.frays.T) - E_BALL * D.fres
+    den = g @ D.frays.T
     pos = den > 1e-12
     lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
     return lb.max(1)
@@ -351,107 +484,107 @@ class _Batch:
         return a, y, lin, targ, phi, r, e
 
     def derivatives(self, g, x, tau, parts=None):
-        """Gradient and Hessian of the barrier objective, split into per-contact blocks
-        ((N, m, k), (N, m, k, k), k = p + 2) and the global-only part ((N, p), (N, p, p)); ``parts``:
-        :meth:`_parts` at ``(g, x)`` when known."""
+        r"""Gradient and Hessian of the barrier objective in blocks: per-contact gradients ``gl``
+        (N, m, k) (``k = p + 2``: the ``p`` globals then ``x_i``), the global Hessian summed over the
+        contacts and with the objective and epsilon-ball terms ``Hgg`` (N, p, p) and its gradient ``gg``
+        (N, p) (the global-only part), the global-x blocks ``Hgx`` (N, m, p, 2) and the x blocks ``Hxx``
+        (N, m, 2, 2).  ``parts``: :meth:`_parts` at ``(g, x)`` when known.
+
+        Every barrier term is :math:`-\log s` of a quadratic ``s``, whose Hessian is
+        :math:`\nabla s\nabla s^T/s^2 - \nabla^2 s/s`; the constant parts of :math:`\nabla^2 s` are sums of
+        outer products too (:math:`2(\nabla a\nabla a^T - \sum_l\nabla y_l\nabla y_l^T)` for a cone), so the
+        Hessian of contact ``i`` is :math:`\sum_r W_r v_r v_r^T` plus the bilinear ``(w, x)`` terms of the
+        rotation and the ball's diagonal: a few batched products build every block."""
         D = self.D
         N, m, p = self.N, D.m, self.p
         k = p + 2
         a, y, lin, targ, phi, r, e = self._parts(g, x) if parts is None else parts
         ith = p - 1
-        ix = slice(p, p + 2)
+        spin = D.spin_lin.any()
+        R = 8 if spin else 6
         pn = phi @ D.n.T
         po = phi @ D.o.T
         pt = phi @ D.t.T
-        # gradients of q_n, q_o, q_t, q_s in the local variables, (N, m, k)
-        Gn = np.zeros((N, m, k))
-        Go = np.zeros((N, m, k))
-        Gt = np.zeros((N, m, k))
-        Gs = np.zeros((N, m, k))
-        Gn[..., 0:3] = D.n[None]
-        Go[..., 0:3] = D.o[None]
-        Gt[..., 0:3] = D.t[None]
-        Gn[..., p] = -pt
-        Gn[..., p + 1] = po
-        Go[..., p + 1] = -pn
-        Gt[..., p] = pn
+        # rank-one rows v_r (N, m, R, k) and weights W_r (N, m, R): grad(s)/s (1), grad a (-2/s), the
+        # three grad y_l (+2/s), the soft linear pair grad(d_n -+ mu_s q_s) (1/l^2), the ball's grad/sb (1)
+        V = np.zeros((N, m, R, k))
+        W = np.empty((N, m, R))
+        V[..., 1, 0:3] = D.n
+        V[..., 2, 0:3] = D.mu[:, None] * D.o
+        V[..., 3, 0:3] = D.mu[:, None] * D.t
+        V[..., 1, ith] = -self.gamma[:, None]
+        V[..., 1, p] = -pt
+        V[..., 1, p + 1] = po
+        V[..., 2, p + 1] = -D.mu * pn
+        V[..., 3, p] = D.mu * pn
         if self.joint:
             B = self.B
-            Gn[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.n[None]))
-            Go[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.o[None]))
-            Gt[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.t[None]))
-            Gs[..., 3:5] = np.einsum("nkj,mk->nmj", B, D.n)
-            Btn = np.einsum("nkj,mk->nmj", B, D.n)
-            Bto = np.einsum("nkj,mk->nmj", B, D.o)
-            Btt = np.einsum("nkj,mk->nmj", B, D.t)
-        Ga = Gn.copy()
-        Ga[..., ith] -= self.gamma[:, None]
-        mu, ms = D.mu[None, :, None], D.soc_mu_s[None, :, None]
-        Gy = np.stack([mu * Go, mu * Gt, ms * Gs], axis=2)  # (N, m, 3, k)
-        s = a * a - (y * y).sum(-1)
-        ny = np.sqrt((y * y).sum(-1))
+            V[..., 1, 3:5] = _cross(r, D.n) @ B
+            V[..., 2, 3:5] = D.mu[:, None] * (_cross(r, D.o) @ B)
+            V[..., 3, 3:5] = D.mu[:, None] * (_cross(r, D.t) @ B)
+            Btn = D.n @ B  # (N, m, 2)
+            V[..., 4, 3:5] = D.soc_mu_s[:, None] * Btn
+        ny2 = (y * y).sum(-1)
+        ny = np.sqrt(ny2)
         s = (a - ny) * (a + ny)
-        gs = 2 * a[..., None] * Ga - 2 * np.einsum("nmj,nmjk->nmk", y, Gy)
-        Hs = 2 * np.einsum("nmi,nmj->nmij", Ga, Ga) - 2 * np.einsum("nmli,nmlj->nmij", Gy, Gy)
-        if self.joint:
-            # second derivatives of q_f: only the (w, x) cross terms; q_s has none
-            def cross_h(Wx1, Wx2):
-                H = np.zeros((N, m, k, k))
-                if Wx1 is not None:
-                    H[..., 3:5, p] = Wx1
-                    H[..., p, 3:5] = Wx1
-                if Wx2 is not None:
-                    H[..., 3:5, p + 1] = Wx2
-                    H[..., p + 1, 3:5] = Wx2
-                return H
-
-            Hn = cross_h(-Btt, Bto)
-            Ho = cross_h(None, -Btn)
-            Ht = cross_h(Btn, None)
-            Hs += 2 * a[..., None, None] * Hn
-            Hs -= 2 * (y[..., 0, None, None] * mu[..., None] * Ho + y[..., 1, None, None] * mu[..., None] * Ht)
         inv = 1.0 / s
-        gl = -gs * inv[..., None]
-        Hl = -Hs * inv[..., None, None] + np.einsum("nmi,nmj->nmij", gs, gs) * (inv * inv)[..., None, None]
-        # soft linear: d_n -+ mu_s q_s > 0
-        if D.spin_lin.any():
-            lm = D.lin_mu_s[None, :, None]
-            for sgn, j in ((-1.0, 0), (1.0, 1)):
-                sl = np.where(D.spin_lin[None], lin[..., j], 1.0)
-                G1 = Ga + sgn * lm * Gs
-                w8 = np.where(D.spin_lin[None], 1.0 / sl, 0.0)
-                gl -= G1 * w8[..., None]
-                Hl += np.einsum("nmi,nmj->nmij", G1, G1) * (w8 * w8)[..., None, None]
-                if self.joint:
-                    Hl -= Hn * w8[..., None, None]
+        gs = 2 * a[..., None] * V[..., 1, :] - 2 * (y[..., :, None] * V[..., 2:5, :]).sum(-2)
+        V[..., 0, :] = gs * inv[..., None]
+        W[..., 0] = 1.0
+        W[..., 1] = -2 * inv
+        W[..., 2:5] = 2 * inv[..., None]
+        gl = -V[..., 0, :]
+        if spin:
+            sel = D.spin_lin[None]
+            Gs = np.zeros((N, m, k))
+            if self.joint:
+                Gs[..., 3:5] = Btn
+            lm = D.lin_mu_s[:, None]
+            for j, sgn in ((0, -1.0), (1, 1.0)):
+                sl = np.where(sel, lin[..., j], 1.0)
+                w8 = np.where(sel, 1.0 / sl, 0.0)
+                V[..., 5 + j, :] = V[..., 1, :] + sgn * lm * Gs
+                W[..., 5 + j] = w8 * w8
+                gl -= V[..., 5 + j, :] * w8[..., None]
+            w8sum = np.where(sel, 1.0 / np.where(sel, lin[..., 0], 1.0) + 1.0 / np.where(sel, lin[..., 1], 1.0), 0.0)
         # ball: targ^2 - |x|^2 > 0
         sb = targ[:, None] ** 2 - (x * x).sum(-1)
-        gb = np.zeros((N, m, k))
-        gb[..., ith] = 2 * (targ * self.beta)[:, None]
-        gb[..., ix] = -2 * x
-        Hb = np.zeros((N, m, k, k))
-        Hb[..., ith, ith] = 2 * (self.beta**2)[:, None]
-        Hb[..., p, p] = -2.0
-        Hb[..., p + 1, p + 1] = -2.0
         ib = 1.0 / sb
-        gl -= gb * ib[..., None]
-        Hl += -Hb * ib[..., None, None] + np.einsum("nmi,nmj->nmij", gb, gb) * (ib * ib)[..., None, None]
+        V[..., R - 1, ith] = 2 * (targ * self.beta)[:, None] * ib
+        V[..., R - 1, p:] = -2 * x * ib[..., None]
+        W[..., R - 1] = 1.0
+        gl -= V[..., R - 1, :]
+        Vw = V * W[..., None]
+        Hgg = np.swapaxes(Vw[..., :p].reshape(N, m * R, p), 1, 2) @ V[..., :p].reshape(N, m * R, p)
+        Hgx = np.swapaxes(Vw[..., :p], -1, -2) @ V[..., p:]
+        Hxx = np.swapaxes(Vw[..., p:], -1, -2) @ V[..., p:]
+        Hgg[:, ith, ith] -= 2 * self.beta**2 * ib.sum(1)
+        Hxx[..., 0, 0] += 2 * ib
+        Hxx[..., 1, 1] += 2 * ib
+        if self.joint:
+            # the bilinear (w, x) second derivatives: d2 q_n = (-B^T t, B^T o), d2 q_o = (0, -B^T n),
+            # d2 q_t = (B^T n, 0) (columns x_1, x_2), weighted by -(2/s) (a, -mu y_0, -mu y_1) and, for the
+            # soft linear pair, by -(1/l_- + 1/l_+) through d_n
+            Bto, Btt = D.o @ B, D.t @ B
+            ca = -2 * a * inv
+            if spin:
+                ca = ca - w8sum
+            cy0 = 2 * D.mu * y[..., 0] * inv
+            cy1 = 2 * D.mu * y[..., 1] * inv
+            Hgx[..., 3:5, 0] += -ca[..., None] * Btt + cy1[..., None] * Btn
+            Hgx[..., 3:5, 1] += ca[..., None] * Bto - cy0[..., None] * Btn
         # global: objective and the epsilon ball
         gg = np.zeros((N, p))
         gg[:, ith] = self.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
-        ge = -2 * e
-        gg[:, 0:3] -= ge / se[:, None]
-        Hg = np.zeros((N, p, p))
-        Hg[:, 0:3, 0:3] = 2 * np.eye(3)[None] / se[:, None, None] + np.einsum("ni,nj->nij", ge, ge) / (se * se)[:, None, None]
-        return gl, Hl, gg, Hg
+        gg[:, 0:3] += 2 * e / se[:, None]
+        Hgg[:, 0:3, 0:3] += 2 * np.eye(3)[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        return gl, gg, Hgg, Hgx, Hxx
 
     def newton(self, g, x, tau, parts=None):
         """Newton direction (dg, dx) and the squared decrement, shape (N,)."""
         p = self.p
-        gl, Hl, gg, Hg = self.derivatives(g, x, tau, parts)
-        Hxx = Hl[..., p:, p:]
-        Hgx = Hl[..., :p, p:]
+        gl, gg, Hgg, Hgx, Hxx = self.derivatives(g, x, tau, parts)
         gx = gl[..., p:]
         det = Hxx[..., 0, 0] * Hxx[..., 1, 1] - Hxx[..., 0, 1] * Hxx[..., 1, 0]
         Inv = np.empty_like(Hxx)
@@ -459,18 +592,19 @@ class _Batch:
         Inv[..., 1, 1] = Hxx[..., 0, 0] / det
         Inv[..., 0, 1] = -Hxx[..., 0, 1] / det
         Inv[..., 1, 0] = -Hxx[..., 1, 0] / det
-        HgxI = np.einsum("nmij,nmjk->nmik", Hgx, Inv)
-        S = Hg + Hl[..., :p, :p].sum(1) - np.einsum("nmik,nmjk->nij", HgxI, Hgx)
-        rhs = -(gg + gl[..., :p].sum(1) - np.einsum("nmik,nmk->ni", HgxI, gx))
+        HgxI = Hgx @ Inv
+        S = Hgg - (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
+        gtot = gg + gl[..., :p].sum(1)
+        rhs = -(gtot - (HgxI @ gx[..., None])[..., 0].sum(1))
         S = 0.5 * (S + np.swapaxes(S, 1, 2))
         if self.joint:
             ev, V = np.linalg.eigh(S)
             shift = np.maximum(0.0, -ev[:, :1] + 1e-10 * np.abs(ev).max(1, keepdims=True))
-            dg = np.einsum("nij,nj->ni", V, np.einsum("nji,nj->ni", V, rhs) / (ev + shift))
+            dg = (V @ ((np.swapaxes(V, 1, 2) @ rhs[..., None])[..., 0] / (ev + shift))[..., None])[..., 0]
         else:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
-        dx = -np.einsum("nmij,nmj->nmi", Inv, gx + np.einsum("nmji,nj->nmi", Hgx, dg))
-        dec = -((gg + gl[..., :p].sum(1)) * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        dx = -(Inv @ (gx + (np.swapaxes(Hgx, -1, -2) @ dg[:, None, :, None])[..., 0])[..., None])[..., 0]
+        dec = -(gtot * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
         return dg, dx, dec
 
     def step(self, g, x, tau, active):
@@ -589,8 +723,12 @@ def _hess_blocks(F, D: StructuralData):
     return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
 
 
+#: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
+TAU_STALL = 1e-10
+
+
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
-                 tau_stall=1e-10):
+                 tau_stall=TAU_STALL):
     N, m = len(phi), D.m
     F = _Fixed(D, phi)
     nu = D.nu
@@ -925,6 +1063,22 @@ class SearchResult:
     relax: float = 0.0  # relaxation zeta_i >= -relax of the best direction (scaled; 0 when exact)
 
 
+def _solve_where(D: StructuralData, P: np.ndarray, todo: np.ndarray, cap: float, **kw) -> VSolution:
+    """:func:`solve_v` at the unit directions ``P[todo]``; the others reported infeasible (``v = inf``)."""
+    if todo.all():
+        return solve_v(D, P, cap, **kw)
+    K, m = len(P), D.m
+    out = VSolution(phi=P.copy(), v=np.full(K, np.inf), gap=np.full(K, np.inf), eps=np.zeros((K, 3)),
+                    x=np.zeros((K, m, 2)), tau=np.ones(K), converged=np.ones(K, dtype=bool), iterations=0,
+                    relax=np.zeros(K))
+    if todo.any():
+        sub = solve_v(D, P[todo], cap, **kw)
+        for name in ("phi", "v", "gap", "eps", "x", "tau", "converged", "relax"):
+            getattr(out, name)[todo] = getattr(sub, name)
+        out.iterations = sub.iterations
+    return out
+
+
 def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
     fin = np.isfinite(v)
     C = P @ P.T
@@ -948,9 +1102,12 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     P = P[keep]
     if len(P) == 0:
         return SearchResult(np.inf, fibonacci_sphere(1)[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], 0, 0, True)
-    coarse = solve_v(D, P, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
+    # the friction screen: directions certainly infeasible below the cap, even relaxed as phase 1 may relax
+    # a problem (zeta_i >= -3 nu tau_stall), keep their place among the neighbours with v = inf unsolved
+    todo = friction_lower_bound(D, P, relax=3 * D.nu * TAU_STALL) <= cap * (1 + 1e-9)
+    coarse = _solve_where(D, P, todo, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
     its = coarse.iterations
-    solves = len(P)
+    solves = int(todo.sum())
     loc = _neighbour_minima(P, coarse.v, neighbours)
     if loc.size == 0:
         return SearchResult(np.inf, P[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], solves, its, True)
@@ -1149,6 +1306,8 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
             th = np.arange(ring) * (2 * np.pi / ring)
             P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
             P /= np.linalg.norm(P, axis=1, keepdims=True)
+            if (friction_lower_bound(D, P) > stop_at).all():
+                continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
             S = np.zeros(D.m, dtype=bool)
             S[[i, j]] = True
             t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
