@@ -605,7 +605,9 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     for k, v in _SEED_CACHE.get(key, {}).items():
         P.seeds.setdefault(k, v)
     if "nominal" not in P.seeds:
-        P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0).motion[None]  # P.grasp is already reduced
+        # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
+        # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
+        P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0).motion[None]
     pool.append(P.seeds["nominal"])
     if P.curved and rho > 0.0:
         pool.append(_axis_seeds(P, rho))
