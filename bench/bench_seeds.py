@@ -3,8 +3,10 @@
 Times (best CPU of --repeat) and results of
 
 * ``_rho_s_structural.search`` (the structural seed and the core of the direct rho^s) on Example 1
-  (the wedge, with the cap of ``robustness._structural_seed`` and with the tau_min of ``rho_s``) and on
-  the seeded random grasps of tests/test_rho_s_bound.py (DENSE, caps 1.05 * 10 / L);
+  (the wedge, with the cap of ``robustness._structural_seed``, and with the cap and tau_min of
+  ``rho_s(upper=4)`` at its default tolerance 4e-9 and at 1e-10) and on the seeded random grasps of
+  tests/test_rho_s_bound.py (DENSE, caps 1.05 * 10 / L); and the whole ``rho_s(wedge, upper=4)``
+  ("rho_s-direct": its value and unit motion);
 * ``closure.force_closure`` (the nominal seed) on the same grasps;
 
 with ``--baseline PATH`` the same measurements are made with the graspkit at PATH in a subprocess
@@ -42,9 +44,12 @@ def _cases():
     P = R._problem(gr, regs, 1.0)
     D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
     rho_U = R.rho_upper(P.regions)
-    tau_rho = min(1e-6, max(1e-13, 1e-10 / (2.0 * D.nu * D.L)))  # rho_s(tol_rho=1e-10)
+    def tau_rho(tol):  # the barrier weight rho_s(..., tol_rho=tol) asks of the search
+        return min(1e-6, max(1e-13, tol / (2.0 * D.nu * D.L)))
+
     out = [("wedge-seed", D, 1.05 * rho_U / D.L, {}, R._grasp_at(P, P.r0)),
-           ("wedge-rho_s", D, 1.05 * 4.0 / D.L, {"tau_min": tau_rho}, None)]
+           ("wedge-rho_s", D, 1.05 * 4.0 / D.L, {"tau_min": tau_rho(4e-9)}, None),  # rho_s(upper=4) default
+           ("wedge-tight", D, 1.05 * 4.0 / D.L, {"tau_min": tau_rho(1e-10)}, None)]
     for i in GRASPS:
         g = seeded_planar_face_grasp(i)
         P = R._problem(g, contact_regions(g), 1.0)
@@ -77,6 +82,18 @@ def measure(repeat: int, only: list[str] | None = None) -> dict:
             row.update(fc_ms=best * 1e3, fc=bool(f.force_closure), zeta=float(f.zeta_star),
                        margins=list(map(float, f.contact_margins)), motion=list(map(float, f.motion)))
         res[name] = row
+    if not only or "rho_s-direct" in only:  # the whole direct rho^s on the wedge (upper = 4, default tolerance)
+        from graspkit.robustness import rho_s
+        from graspkit.spec import load_grasp_file
+
+        gf = load_grasp_file(EX / "wedge.yaml")
+        best = np.inf
+        for _ in range(repeat):
+            c = time.process_time()
+            r = rho_s(gf, upper=4.0)
+            best = min(best, time.process_time() - c)
+        res["rho_s-direct"] = {"search_ms": best * 1e3, "value": r.rho_s, "eps": list(map(float, r.motion[:3])),
+                               "phi": list(map(float, r.motion[3:])), "refined": not r.note}
     return res
 
 

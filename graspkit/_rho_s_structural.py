@@ -350,7 +350,11 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis (broadcast), without numpy's cross overhead."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def fibonacci_sphere(k: int) -> np.ndarray:
@@ -408,7 +412,7 @@ def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
     return alpha
 
 
-def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 2, chunk: int = 4,
+def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, chunk: int = 4,
                       halvings: int = 60) -> np.ndarray:
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
@@ -478,8 +482,13 @@ class _Batch:
         qt = np.einsum("...mk,mk->...m", delta, D.t)
         qs = phi @ D.n.T
         a = qn - self.gamma[:, None] * th[..., None] + self.shift[:, None]
-        y = np.stack([D.mu * qo, D.mu * qt, D.soc_mu_s * qs], axis=-1)
-        lin = np.stack([a - D.lin_mu_s * qs, a + D.lin_mu_s * qs], axis=-1)
+        y = np.empty(a.shape + (3,))
+        y[..., 0] = D.mu * qo
+        y[..., 1] = D.mu * qt
+        y[..., 2] = D.soc_mu_s * qs
+        lin = np.empty(a.shape + (2,))
+        lin[..., 0] = a - D.lin_mu_s * qs
+        lin[..., 1] = a + D.lin_mu_s * qs
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
@@ -646,12 +655,11 @@ class _Batch:
             nx = np.hypot(xx[..., 0], xx[..., 1])
             sb = (targ[..., None] - nx) * (targ[..., None] + nx)
             se = E_BALL**2 - (ee * ee).sum(-1)
-            ok = (a > ny).all(-1) & (targ > 0) & (sb > 0).all(-1) & (se > 0)
-            ok &= np.where(spin, lin > 0, True).all(axis=(-2, -1))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                v = -np.log(np.where(sc > 0, sc, 1.0)).sum(-1) - np.log(np.where(sb > 0, sb, 1.0)).sum(-1)
-                v -= np.log(np.where(spin & (lin > 0), lin, 1.0)).sum(axis=(-2, -1))
-                v -= np.log(np.where(se > 0, se, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
+                v = -np.log(sc).sum(-1) - np.log(sb).sum(-1)
+                v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
+                v -= np.log(se)
+            ok = (v < np.inf) & (a > ny).all(-1) & (targ > 0)
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
         alpha = _backtrack_trials(f, decpos, active)
@@ -882,14 +890,12 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             aa = a + A * da
             sbb = sb + A * (b1 + A * b2)
             see = se + al * (e1 + al * e2)
-            ok = (aa > 0).all(-1) & (sc > 0).all(-1) & (sbb > 0).all(-1) & (see > 0) & (targ + al * dtg > 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                f = -np.log(np.where(sc > 0, sc, 1.0)).sum(-1) - np.log(np.where(sbb > 0, sbb, 1.0)).sum(-1)
-                f -= np.log(np.where(see > 0, see, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
+                f = -np.log(sc).sum(-1) - np.log(sbb).sum(-1)
+                f -= np.log(see)
                 if spin is not None:
-                    lmm, lpp = aa - F.lin, aa + F.lin
-                    ok &= np.where(spin, (lmm > 0) & (lpp > 0), True).all(-1)
-                    f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(-1)
+                    f -= np.where(spin, np.log(aa - F.lin) + np.log(aa + F.lin), 0.0).sum(-1)
+            ok = (f < np.inf) & (aa > 0).all(-1) & (targ + al * dtg > 0)
             return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
 
         alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active)
