@@ -212,22 +212,29 @@ def _friction_screen_data(n, o, t, mu):
 
 
 def _cone_generators(N: np.ndarray, tol: float = 1e-10) -> np.ndarray:
-    """Generators (V, J) of the cone {y >= 0 : sum_j y_j N_j = 0} (rows N (J, 3)), each scaled to sum 1:
-    the extreme rays, of supports of 2..4 rows (as :func:`_normal_rays`; the square systems of the
-    4-row supports solved directly).  Any of them is a valid Farkas multiplier; a missed one would only
-    weaken the bound."""
+    r"""Generators (V, J) of the cone {y >= 0 : sum_j y_j N_j = 0} (rows N (J, 3)), each scaled to sum 1:
+    the extreme rays, of supports of 2..4 rows (as :func:`_normal_rays`).  On a 4-row support the
+    solution of :math:`\sum_k y_kN_k = 0, \sum_k y_k = 1` is the generalised cross product of the four
+    rows (Cramer's rule: :math:`y_k \propto (-1)^k\det` of the other three) over its sum, a ray when
+    all four have one sign.  Any of them is a valid Farkas multiplier; a missed one would only weaken
+    the bound."""
     J = len(N)
     out = [_cone_generators_k(N, k, tol) for k in (2, 3)]
     subs = _subsets(J, 4)
-    A = np.concatenate([np.swapaxes(N[subs], 1, 2), np.ones((len(subs), 1, 4))], axis=1)  # (S, 4, 4)
-    scale = np.prod(np.linalg.norm(A, axis=1), axis=1)
-    ok = np.abs(np.linalg.det(A)) > 1e-9 * scale
-    if ok.any():
-        y = np.linalg.solve(A[ok], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (int(ok.sum()), 4))[..., None])[..., 0]
-        good = y.min(1) > tol
-        full = np.zeros((int(good.sum()), J))
-        np.put_along_axis(full, subs[ok][good], y[good], axis=1)
-        out.append(full)
+    a, b, c, d = (N[subs[:, k]] for k in range(4))
+
+    def det3(u, v, w):
+        return (u * _cross(v, w)).sum(-1)
+
+    minors = np.stack([det3(b, c, d), -det3(a, c, d), det3(a, b, d), -det3(a, b, c)], axis=1)  # (S, 4)
+    total = minors.sum(1)  # = -+ det [N_S^T; 1^T]
+    scale = np.prod(np.sqrt(1.0 + (N[subs] ** 2).sum(-1)), axis=1)
+    ok = np.abs(total) > 1e-9 * scale
+    y = minors[ok] / total[ok, None]
+    good = y.min(1) > tol
+    full = np.zeros((int(good.sum()), J))
+    np.put_along_axis(full, subs[ok][good], y[good], axis=1)
+    out.append(full)
     return np.vstack(out)
 
 
