@@ -28,7 +28,12 @@ A log-barrier path-following Newton method on ``z = (epsilon, t, x_1..x_m)`` in 
 unit size (lengths divided by ``L = max_i ||r_0i - c||``, ``c`` the centroid of the nominal
 contacts; ``epsilon`` is then the translation of the centroid).  The Newton system is
 block-arrow (each ``x_i`` couples only with ``epsilon`` and ``t``): the ``x_i`` blocks (2 x 2) are
-eliminated by a Schur complement, leaving a 4 x 4 system per problem.  Phase 1 maximises ``w``
+eliminated by a Schur complement, leaving a 4 x 4 system per problem.  The Hessian of every barrier term
+:math:`-\log s` is :math:`\nabla s\nabla s^T/s^2 - \nabla^2 s/s` with a constant :math:`\nabla^2 s`
+(:math:`\delta_i` is affine at a fixed rotation), so the blocks of the Schur complement are built
+directly (batched outer products and one contraction over the contacts, no per-contact 6 x 6
+Hessians), and the line search evaluates its trial steps several at a time (every argument is a
+polynomial in the step length): the same Newton iterates, in fewer numpy calls.  Phase 1 maximises ``w``
 subject to :math:`d_n - w \ge \|y\|`, :math:`\|x_i\| \le T` (``T`` the cap, slightly above the upper
 end of the search) from ``epsilon = 0, x = 0``; as soon as ``w > 0`` the point is strictly feasible
 for phase 2 (``min t``); when the barrier bound :math:`w^* \le w + 2\nu\tau` is negative the
@@ -55,7 +60,14 @@ Search over the sphere
 2. Screen: every model has :math:`\zeta_i \le d_n`, so the frictionless relaxation is a closed-form
    lower bound of ``v`` (:func:`relaxed_lower_bound`, Farkas' lemma over the generators of
    :math:`\{y\ge0: \sum y_in_i = 0\}`, enumerated once); directions whose bound exceeds the cap are
-   dropped unsolved (on the wedge at kappa = 1: 270 of the 300 + 48).
+   dropped unsolved (on the wedge at kappa = 1: 195 of the 300 + 48 with the cap 1.05 rho^U of
+   :func:`graspkit.robustness._structural_seed`).  A second bound relaxes each cone with friction to
+   ``friction_sides`` half-spaces :math:`d_n \ge \mu\,\xi^T(d_o, d_t)` (:func:`friction_lower_bound`, the
+   same Farkas argument over the generators of its rows, enumerated once per grasp when there are at
+   most ``max_friction_rows`` rows); the directions it proves infeasible below the cap (even with the
+   relaxation phase 1 may apply, ``zeta_i >= -3 nu tau_stall``) keep their place among the neighbours
+   with ``v = inf``, unsolved (on the wedge: 93 of the remaining 153, whose phase-1 solves cost a third
+   of the coarse step; the answer is the same, tests/test_structural_speed.py).
 3. Coarse: ``v`` of the rest by the batched barrier to ``coarse_tau``.
 4. Local: the sample points that are minima of ``v`` among their ``neighbours`` nearest sample
    points (the best ``n_local``) are refined together by a *joint* barrier Newton method over
@@ -64,8 +76,9 @@ Search over the sphere
    non-convex problem :math:`\min\max_i\|x_i\|` s.t. :math:`\zeta_i(u, x_i) \ge 0`, started from the
    convex solutions; its Hessian is made positive definite by a shift of its Schur complement.
    Candidates that cannot come near the best current (attained) value are abandoned (heuristic).
-   When the best candidate does not converge, the local solves are restarted once from convex
-   solutions centred to ``retry_tau``.
+   When the best candidate does not converge (it does not reach ``tau_min``, or it left a barrier stage
+   uncentred after ``stage_limit`` steps: a creeping approach to a degenerate point, grasps 17 and 23),
+   the local solves are restarted once from convex solutions centred to ``retry_tau``.
 5. Final: ``v`` is re-solved at the refined directions by the convex method (warm started), to
    ``tau_min``.
 6. Degenerate and stalled minima (:func:`_polished`).  (a) For each pair of hard contacts, rotations
@@ -131,6 +144,12 @@ class StructuralData:
     c: np.ndarray
     L: float
     rays: np.ndarray | None = None  # (V, m): generators of {y >= 0 : N^T y = 0} (the screen), or None
+    # the friction screen (friction_lower_bound): contact (J,) and in-face direction (J, 2) of each relaxed
+    # row, the generators (V, J) of {y >= 0 : sum_j y_j N_j = 0} and their residuals |sum_j y_j N_j| (V,)
+    frow: np.ndarray | None = None
+    fxi: np.ndarray | None = None
+    frays: np.ndarray | None = None
+    fres: np.ndarray | None = None
 
     @property
     def m(self) -> int:
@@ -154,14 +173,103 @@ def structural_data(r0, n, o, t, code, mu, mu_s) -> StructuralData:
     mu = np.where(code == 0, 0.0, np.asarray(mu, dtype=float))
     ms = np.asarray(mu_s, dtype=float) / L
     n = np.asarray(n, float)
+    o, t = np.asarray(o, float), np.asarray(t, float)
+    frow, fxi, frays, fres = _friction_screen_data(n, o, t, mu)
     return StructuralData(
-        n=n, o=np.asarray(o, float), t=np.asarray(t, float), R0=(r0 - c) / L, mu=mu,
+        n=n, o=o, t=t, R0=(r0 - c) / L, mu=mu,
         soc_mu_s=np.where(code == 2, ms, 0.0), lin_mu_s=np.where(code == 3, ms, 0.0), spin_lin=code == 3, c=c, L=L,
         rays=_normal_rays(n) if len(n) <= max_screen_contacts else None,
+        frow=frow, fxi=fxi, frays=frays, fres=fres,
     )
 
 
 max_screen_contacts = 14
+#: the friction screen relaxes each cone with friction to the most half-spaces of ``friction_sides`` that keep
+#: the rows at most ``max_friction_rows`` (the enumeration of the generators grows as rows^4), else it is skipped
+friction_sides = (4, 3, 2)
+max_friction_rows = 16
+
+
+def _friction_screen_data(n, o, t, mu):
+    r"""Rows of the polyhedral relaxation of :func:`friction_lower_bound`: one per frictionless contact
+    (:math:`\xi = 0`) and ``k`` per contact with friction (:math:`\xi` at ``k`` equal angles on the unit
+    circle, ``k`` from ``friction_sides``), with the generators of :math:`\{y\ge0: \sum_j y_jN_j = 0\}`,
+    :math:`N_j = n_i - \mu_i(\xi_1o_i + \xi_2t_i)` (:func:`_cone_generators`) and their residuals.
+    ``(None,) * 4`` when there are too many rows or no friction (the frictionless screen is the bound then)."""
+    fric = mu > 0
+    nf = int(fric.sum())
+    fits = [k for k in friction_sides if (len(mu) - nf) + k * nf <= max_friction_rows]
+    if not nf or not fits:
+        return None, None, None, None
+    k = fits[0]
+    th = 2 * np.pi * np.arange(k) / k
+    circle = np.column_stack([np.cos(th), np.sin(th)])
+    frow = np.concatenate([np.full(k if f else 1, i) for i, f in enumerate(fric)])
+    fxi = np.concatenate([circle if f else np.zeros((1, 2)) for f in fric])
+    N = n[frow] - mu[frow, None] * (fxi[:, 0:1] * o[frow] + fxi[:, 1:2] * t[frow])
+    rays = _cone_generators(N)
+    return frow, fxi, rays, np.linalg.norm(rays @ N, axis=1)
+
+
+def _cone_generators(N: np.ndarray, tol: float = 1e-10) -> np.ndarray:
+    r"""Generators (V, J) of the cone {y >= 0 : sum_j y_j N_j = 0} (rows N (J, 3)), each scaled to sum 1:
+    the extreme rays, of supports of 2..4 rows (as :func:`_normal_rays`).  On a 4-row support the
+    solution of :math:`\sum_k y_kN_k = 0, \sum_k y_k = 1` is the generalised cross product of the four
+    rows (Cramer's rule: :math:`y_k \propto (-1)^k\det` of the other three) over its sum, a ray when
+    all four have one sign.  Any of them is a valid Farkas multiplier; a missed one would only weaken
+    the bound."""
+    J = len(N)
+    out = [_cone_generators_k(N, k, tol) for k in (2, 3)]
+    subs = _subsets(J, 4)
+    a, b, c, d = (N[subs[:, k]] for k in range(4))
+
+    def det3(u, v, w):
+        return (u * _cross(v, w)).sum(-1)
+
+    minors = np.stack([det3(b, c, d), -det3(a, c, d), det3(a, b, d), -det3(a, b, c)], axis=1)  # (S, 4)
+    total = minors.sum(1)  # = -+ det [N_S^T; 1^T]
+    scale = np.prod(np.sqrt(1.0 + (N[subs] ** 2).sum(-1)), axis=1)
+    ok = np.abs(total) > 1e-9 * scale
+    y = minors[ok] / total[ok, None]
+    good = y.min(1) > tol
+    full = np.zeros((int(good.sum()), J))
+    np.put_along_axis(full, subs[ok][good], y[good], axis=1)
+    out.append(full)
+    return np.vstack(out)
+
+
+_SUBSETS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _subsets(J: int, k: int) -> np.ndarray:
+    """The ``k``-element subsets of ``range(J)`` as rows (S, k), cached."""
+    import itertools
+
+    hit = _SUBSETS.get((J, k))
+    if hit is None:
+        hit = _SUBSETS[(J, k)] = np.array(list(itertools.combinations(range(J), k)), dtype=int).reshape(-1, k)
+    return hit
+
+
+def _cone_generators_k(N: np.ndarray, k: int, tol: float) -> np.ndarray:
+    """The generators of :func:`_cone_generators` with a support of ``k`` rows (least squares on the
+    ``k``-row subsets of full column rank), shape (V, J)."""
+    J = len(N)
+    subs = _subsets(J, k)
+    if len(subs) == 0:
+        return np.zeros((0, J))
+    b = np.array([0.0, 0.0, 0.0, 1.0])
+    A = np.concatenate([np.swapaxes(N[subs], 1, 2), np.ones((len(subs), 1, k))], axis=1)  # (S, 4, k)
+    G = np.swapaxes(A, 1, 2) @ A
+    ok = np.linalg.det(G) > tol * np.prod(np.einsum("sii->si", G), axis=1)  # full column rank
+    if not ok.any():
+        return np.zeros((0, J))
+    A, G, subs = A[ok], G[ok], subs[ok]
+    y = np.linalg.solve(G, (np.swapaxes(A, 1, 2) @ b)[..., None])[..., 0]
+    good = (np.abs(A @ y[..., None] - b[:, None])[..., 0].max(1) < 1e-9) & (y.min(1) > tol)
+    full = np.zeros((int(good.sum()), J))
+    np.put_along_axis(full, subs[good], y[good], axis=1)
+    return full
 
 
 def _normal_rays(n: np.ndarray, tol: float = 1e-10) -> np.ndarray:
@@ -213,11 +321,47 @@ def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
     return lb.max(1)
 
 
+def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0) -> np.ndarray:
+    r"""A lower bound of v(phi) (scaled units), shape (N,): the polyhedral relaxation of the cones.
+
+    Every model has :math:`\zeta_i \le d_n - \mu_i\|(d_o, d_t)\| \le d_n - \mu_i\,\xi^T(d_o, d_t)` for every unit
+    :math:`\xi`, so with the rows ``j = (i, xi)`` of ``D`` (``xi = 0`` for a frictionless contact) each
+    :math:`N_j^T\varepsilon + c_j + g_j^Tx_i \ge -r` (``r = relax``: every :math:`\zeta_i \ge 0` relaxed to
+    :math:`\ge -r`) must hold with :math:`\|x_i\| \le v`, hence :math:`c_j + r + v\|g_j\| \ge -N_j^T\varepsilon`
+    (each row choosing its own :math:`x_i`: a further relaxation).  By Farkas' lemma over the generators
+    ``y`` of :math:`\{y\ge0: \sum_j y_jN_j = 0\}`,
+    :math:`v \ge -\sum_j y_j(c_j + r) / \sum_j y_j\|g_j\|` (``inf`` when the denominator vanishes and the
+    numerator is positive), here less :math:`E\,|\sum_j y_jN_j| / \sum_j y_j\|g_j\|` for the rounding of the
+    generators (``E`` the radius of the epsilon ball of the barrier problems, which holds every
+    translation they consider).  ``-inf`` (no bound) when ``D`` has no friction rows."""
+    if D.frays is None or len(D.frays) == 0:
+        return np.full(len(phi), -np.inf)
+    i, xi = D.frow, D.fxi
+    mu = D.mu[i]
+    pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
+    a0 = np.einsum("nmk,mk->nm", pr, D.n)[:, i]
+    bo = np.einsum("nmk,mk->nm", pr, D.o)[:, i]
+    bt = np.einsum("nmk,mk->nm", pr, D.t)[:, i]
+    pn, po, pt = (phi @ D.n.T)[:, i], (phi @ D.o.T)[:, i], (phi @ D.t.T)[:, i]
+    c = a0 - mu * (xi[:, 0] * bo + xi[:, 1] * bt) + relax
+    # x-gradient of d_n - mu xi . (d_o, d_t): (-phi.t, phi.o) - mu (xi_1 (0, -phi.n) + xi_2 (phi.n, 0))
+    g = np.hypot(-pt - mu * xi[:, 1] * pn, po + mu * xi[:, 0] * pn)
+    num = -(c @ D.frays.T) - E_BALL * D.fres
+    den = g @ D.frays.T
+    pos = den > 1e-12
+    lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
+    return lb.max(1)
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis (broadcast), without numpy's cross overhead."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def fibonacci_sphere(k: int) -> np.ndarray:
@@ -275,6 +419,37 @@ def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
     return alpha
 
 
+def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, chunk: int = 4,
+                      halvings: int = 60) -> np.ndarray:
+    """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
+    ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
+    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
+    (K, N).  The first call evaluates ``0`` and the ``first`` longest steps, the next ones ``chunk``
+    shorter steps each, until every problem in ``todo`` has its step: the same steps as one trial per
+    call, in fewer (numpy-overhead bound) calls."""
+    N = len(dec)
+    alpha = np.ones(N)
+    todo = todo.copy()
+    f0 = None
+    j = 0
+    while j < halvings and todo.any():
+        k = min(first if f0 is None else chunk, halvings - j)
+        al = np.ldexp(1.0, -np.arange(j, j + k))
+        A = np.broadcast_to(al[:, None], (k, N))
+        if f0 is None:
+            ft = fun(np.vstack([np.zeros((1, N)), A]))
+            f0, ft = ft[0], ft[1:]
+        else:
+            ft = fun(A)
+        good = np.isfinite(ft) & (ft <= f0 - 0.25 * A * dec + 1e-13 * np.abs(f0)) & todo
+        hit = good.any(0)
+        alpha[hit] = al[good.argmax(0)[hit]]
+        todo &= ~hit
+        j += k
+    alpha[todo] = 0.0
+    return alpha
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -296,128 +471,136 @@ class _Batch:
 
     # -- quantities --------------------------------------------------------------------------
     def _phi(self, g):
+        """The rotation (..., N, 3) at the variables ``g`` (..., N, p)."""
         if self.joint:
-            return self.phi0 + np.einsum("nkj,nj->nk", self.B, g[:, 3:5])
+            return self.phi0 + np.einsum("nkj,...nj->...nk", self.B, g[..., 3:5])
         return self.phi0
 
     def _parts(self, g, x):
-        """Cone arguments a (N, m), y (N, m, 3), spin linear arguments (N, m, 2), ball args."""
+        """Cone arguments a (..., N, m), y (..., N, m, 3), spin linear arguments (..., N, m, 2), ball args
+        (..., N), at ``g`` (..., N, p) and ``x`` (..., N, m, 2) (leading axes: several points at once)."""
         D = self.D
-        e, th = g[:, 0:3], g[:, -1]
+        e, th = g[..., 0:3], g[..., -1]
         phi = self._phi(g)
-        r = D.R0[None] + x[..., 0:1] * D.o[None] + x[..., 1:2] * D.t[None]  # (N, m, 3)
-        delta = e[:, None, :] + _cross(phi[:, None, :], r)
-        qn = np.einsum("nmk,mk->nm", delta, D.n)
-        qo = np.einsum("nmk,mk->nm", delta, D.o)
-        qt = np.einsum("nmk,mk->nm", delta, D.t)
+        r = D.R0 + x[..., 0:1] * D.o + x[..., 1:2] * D.t  # (..., N, m, 3)
+        delta = e[..., None, :] + _cross(phi[..., None, :], r)
+        qn = np.einsum("...mk,mk->...m", delta, D.n)
+        qo = np.einsum("...mk,mk->...m", delta, D.o)
+        qt = np.einsum("...mk,mk->...m", delta, D.t)
         qs = phi @ D.n.T
-        a = qn - self.gamma[:, None] * th[:, None] + self.shift[:, None]
-        y = np.stack([D.mu * qo, D.mu * qt, D.soc_mu_s * qs], axis=-1)
-        lin = np.stack([a - D.lin_mu_s * qs, a + D.lin_mu_s * qs], axis=-1)
+        a = qn - self.gamma[:, None] * th[..., None] + self.shift[:, None]
+        y = np.empty(a.shape + (3,))
+        y[..., 0] = D.mu * qo
+        y[..., 1] = D.mu * qt
+        y[..., 2] = D.soc_mu_s * qs
+        lin = np.empty(a.shape + (2,))
+        lin[..., 0] = a - D.lin_mu_s * qs
+        lin[..., 1] = a + D.lin_mu_s * qs
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
-    def derivatives(self, g, x, tau):
-        """Gradient and Hessian of the barrier objective, split into per-contact blocks
-        ((N, m, k), (N, m, k, k), k = p + 2) and the global-only part ((N, p), (N, p, p))."""
+    def derivatives(self, g, x, tau, parts=None):
+        r"""Gradient and Hessian of the barrier objective in blocks: per-contact gradients ``gl``
+        (N, m, k) (``k = p + 2``: the ``p`` globals then ``x_i``), the global Hessian summed over the
+        contacts and with the objective and epsilon-ball terms ``Hgg`` (N, p, p) and its gradient ``gg``
+        (N, p) (the global-only part), the global-x blocks ``Hgx`` (N, m, p, 2) and the x blocks ``Hxx``
+        (N, m, 2, 2).  ``parts``: :meth:`_parts` at ``(g, x)`` when known.
+
+        Every barrier term is :math:`-\log s` of a quadratic ``s``, whose Hessian is
+        :math:`\nabla s\nabla s^T/s^2 - \nabla^2 s/s`; the constant parts of :math:`\nabla^2 s` are sums of
+        outer products too (:math:`2(\nabla a\nabla a^T - \sum_l\nabla y_l\nabla y_l^T)` for a cone), so the
+        Hessian of contact ``i`` is :math:`\sum_r W_r v_r v_r^T` plus the bilinear ``(w, x)`` terms of the
+        rotation and the ball's diagonal: a few batched products build every block."""
         D = self.D
         N, m, p = self.N, D.m, self.p
         k = p + 2
-        a, y, lin, targ, phi, r, e = self._parts(g, x)
+        a, y, lin, targ, phi, r, e = self._parts(g, x) if parts is None else parts
         ith = p - 1
-        ix = slice(p, p + 2)
+        spin = D.spin_lin.any()
+        R = 8 if spin else 6
         pn = phi @ D.n.T
         po = phi @ D.o.T
         pt = phi @ D.t.T
-        # gradients of q_n, q_o, q_t, q_s in the local variables, (N, m, k)
-        Gn = np.zeros((N, m, k))
-        Go = np.zeros((N, m, k))
-        Gt = np.zeros((N, m, k))
-        Gs = np.zeros((N, m, k))
-        Gn[..., 0:3] = D.n[None]
-        Go[..., 0:3] = D.o[None]
-        Gt[..., 0:3] = D.t[None]
-        Gn[..., p] = -pt
-        Gn[..., p + 1] = po
-        Go[..., p + 1] = -pn
-        Gt[..., p] = pn
+        # rank-one rows v_r (N, m, R, k) and weights W_r (N, m, R): grad(s)/s (1), grad a (-2/s), the
+        # three grad y_l (+2/s), the soft linear pair grad(d_n -+ mu_s q_s) (1/l^2), the ball's grad/sb (1)
+        V = np.zeros((N, m, R, k))
+        W = np.empty((N, m, R))
+        V[..., 1, 0:3] = D.n
+        V[..., 2, 0:3] = D.mu[:, None] * D.o
+        V[..., 3, 0:3] = D.mu[:, None] * D.t
+        V[..., 1, ith] = -self.gamma[:, None]
+        V[..., 1, p] = -pt
+        V[..., 1, p + 1] = po
+        V[..., 2, p + 1] = -D.mu * pn
+        V[..., 3, p] = D.mu * pn
         if self.joint:
             B = self.B
-            Gn[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.n[None]))
-            Go[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.o[None]))
-            Gt[..., 3:5] = np.einsum("nkj,nmk->nmj", B, _cross(r, D.t[None]))
-            Gs[..., 3:5] = np.einsum("nkj,mk->nmj", B, D.n)
-            Btn = np.einsum("nkj,mk->nmj", B, D.n)
-            Bto = np.einsum("nkj,mk->nmj", B, D.o)
-            Btt = np.einsum("nkj,mk->nmj", B, D.t)
-        Ga = Gn.copy()
-        Ga[..., ith] -= self.gamma[:, None]
-        mu, ms = D.mu[None, :, None], D.soc_mu_s[None, :, None]
-        Gy = np.stack([mu * Go, mu * Gt, ms * Gs], axis=2)  # (N, m, 3, k)
-        s = a * a - (y * y).sum(-1)
-        ny = np.sqrt((y * y).sum(-1))
+            V[..., 1, 3:5] = _cross(r, D.n) @ B
+            V[..., 2, 3:5] = D.mu[:, None] * (_cross(r, D.o) @ B)
+            V[..., 3, 3:5] = D.mu[:, None] * (_cross(r, D.t) @ B)
+            Btn = D.n @ B  # (N, m, 2)
+            V[..., 4, 3:5] = D.soc_mu_s[:, None] * Btn
+        ny2 = (y * y).sum(-1)
+        ny = np.sqrt(ny2)
         s = (a - ny) * (a + ny)
-        gs = 2 * a[..., None] * Ga - 2 * np.einsum("nmj,nmjk->nmk", y, Gy)
-        Hs = 2 * np.einsum("nmi,nmj->nmij", Ga, Ga) - 2 * np.einsum("nmli,nmlj->nmij", Gy, Gy)
-        if self.joint:
-            # second derivatives of q_f: only the (w, x) cross terms; q_s has none
-            def cross_h(Wx1, Wx2):
-                H = np.zeros((N, m, k, k))
-                if Wx1 is not None:
-                    H[..., 3:5, p] = Wx1
-                    H[..., p, 3:5] = Wx1
-                if Wx2 is not None:
-                    H[..., 3:5, p + 1] = Wx2
-                    H[..., p + 1, 3:5] = Wx2
-                return H
-
-            Hn = cross_h(-Btt, Bto)
-            Ho = cross_h(None, -Btn)
-            Ht = cross_h(Btn, None)
-            Hs += 2 * a[..., None, None] * Hn
-            Hs -= 2 * (y[..., 0, None, None] * mu[..., None] * Ho + y[..., 1, None, None] * mu[..., None] * Ht)
         inv = 1.0 / s
-        gl = -gs * inv[..., None]
-        Hl = -Hs * inv[..., None, None] + np.einsum("nmi,nmj->nmij", gs, gs) * (inv * inv)[..., None, None]
-        # soft linear: d_n -+ mu_s q_s > 0
-        if D.spin_lin.any():
-            lm = D.lin_mu_s[None, :, None]
-            for sgn, j in ((-1.0, 0), (1.0, 1)):
-                sl = np.where(D.spin_lin[None], lin[..., j], 1.0)
-                G1 = Ga + sgn * lm * Gs
-                w8 = np.where(D.spin_lin[None], 1.0 / sl, 0.0)
-                gl -= G1 * w8[..., None]
-                Hl += np.einsum("nmi,nmj->nmij", G1, G1) * (w8 * w8)[..., None, None]
-                if self.joint:
-                    Hl -= Hn * w8[..., None, None]
+        gs = 2 * a[..., None] * V[..., 1, :] - 2 * (y[..., :, None] * V[..., 2:5, :]).sum(-2)
+        V[..., 0, :] = gs * inv[..., None]
+        W[..., 0] = 1.0
+        W[..., 1] = -2 * inv
+        W[..., 2:5] = 2 * inv[..., None]
+        gl = -V[..., 0, :]
+        if spin:
+            sel = D.spin_lin[None]
+            Gs = np.zeros((N, m, k))
+            if self.joint:
+                Gs[..., 3:5] = Btn
+            lm = D.lin_mu_s[:, None]
+            for j, sgn in ((0, -1.0), (1, 1.0)):
+                sl = np.where(sel, lin[..., j], 1.0)
+                w8 = np.where(sel, 1.0 / sl, 0.0)
+                V[..., 5 + j, :] = V[..., 1, :] + sgn * lm * Gs
+                W[..., 5 + j] = w8 * w8
+                gl -= V[..., 5 + j, :] * w8[..., None]
+            w8sum = np.where(sel, 1.0 / np.where(sel, lin[..., 0], 1.0) + 1.0 / np.where(sel, lin[..., 1], 1.0), 0.0)
         # ball: targ^2 - |x|^2 > 0
         sb = targ[:, None] ** 2 - (x * x).sum(-1)
-        gb = np.zeros((N, m, k))
-        gb[..., ith] = 2 * (targ * self.beta)[:, None]
-        gb[..., ix] = -2 * x
-        Hb = np.zeros((N, m, k, k))
-        Hb[..., ith, ith] = 2 * (self.beta**2)[:, None]
-        Hb[..., p, p] = -2.0
-        Hb[..., p + 1, p + 1] = -2.0
         ib = 1.0 / sb
-        gl -= gb * ib[..., None]
-        Hl += -Hb * ib[..., None, None] + np.einsum("nmi,nmj->nmij", gb, gb) * (ib * ib)[..., None, None]
+        V[..., R - 1, ith] = 2 * (targ * self.beta)[:, None] * ib
+        V[..., R - 1, p:] = -2 * x * ib[..., None]
+        W[..., R - 1] = 1.0
+        gl -= V[..., R - 1, :]
+        Vw = V * W[..., None]
+        Hgg = np.swapaxes(Vw[..., :p].reshape(N, m * R, p), 1, 2) @ V[..., :p].reshape(N, m * R, p)
+        Hgx = np.swapaxes(Vw[..., :p], -1, -2) @ V[..., p:]
+        Hxx = np.swapaxes(Vw[..., p:], -1, -2) @ V[..., p:]
+        Hgg[:, ith, ith] -= 2 * self.beta**2 * ib.sum(1)
+        Hxx[..., 0, 0] += 2 * ib
+        Hxx[..., 1, 1] += 2 * ib
+        if self.joint:
+            # the bilinear (w, x) second derivatives: d2 q_n = (-B^T t, B^T o), d2 q_o = (0, -B^T n),
+            # d2 q_t = (B^T n, 0) (columns x_1, x_2), weighted by -(2/s) (a, -mu y_0, -mu y_1) and, for the
+            # soft linear pair, by -(1/l_- + 1/l_+) through d_n
+            Bto, Btt = D.o @ B, D.t @ B
+            ca = -2 * a * inv
+            if spin:
+                ca = ca - w8sum
+            cy0 = 2 * D.mu * y[..., 0] * inv
+            cy1 = 2 * D.mu * y[..., 1] * inv
+            Hgx[..., 3:5, 0] += -ca[..., None] * Btt + cy1[..., None] * Btn
+            Hgx[..., 3:5, 1] += ca[..., None] * Bto - cy0[..., None] * Btn
         # global: objective and the epsilon ball
         gg = np.zeros((N, p))
         gg[:, ith] = self.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
-        ge = -2 * e
-        gg[:, 0:3] -= ge / se[:, None]
-        Hg = np.zeros((N, p, p))
-        Hg[:, 0:3, 0:3] = 2 * np.eye(3)[None] / se[:, None, None] + np.einsum("ni,nj->nij", ge, ge) / (se * se)[:, None, None]
-        return gl, Hl, gg, Hg
+        gg[:, 0:3] += 2 * e / se[:, None]
+        Hgg[:, 0:3, 0:3] += 2 * np.eye(3)[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        return gl, gg, Hgg, Hgx, Hxx
 
-    def newton(self, g, x, tau):
+    def newton(self, g, x, tau, parts=None):
         """Newton direction (dg, dx) and the squared decrement, shape (N,)."""
         p = self.p
-        gl, Hl, gg, Hg = self.derivatives(g, x, tau)
-        Hxx = Hl[..., p:, p:]
-        Hgx = Hl[..., :p, p:]
+        gl, gg, Hgg, Hgx, Hxx = self.derivatives(g, x, tau, parts)
         gx = gl[..., p:]
         det = Hxx[..., 0, 0] * Hxx[..., 1, 1] - Hxx[..., 0, 1] * Hxx[..., 1, 0]
         Inv = np.empty_like(Hxx)
@@ -425,23 +608,25 @@ class _Batch:
         Inv[..., 1, 1] = Hxx[..., 0, 0] / det
         Inv[..., 0, 1] = -Hxx[..., 0, 1] / det
         Inv[..., 1, 0] = -Hxx[..., 1, 0] / det
-        HgxI = np.einsum("nmij,nmjk->nmik", Hgx, Inv)
-        S = Hg + Hl[..., :p, :p].sum(1) - np.einsum("nmik,nmjk->nij", HgxI, Hgx)
-        rhs = -(gg + gl[..., :p].sum(1) - np.einsum("nmik,nmk->ni", HgxI, gx))
+        HgxI = Hgx @ Inv
+        S = Hgg - (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
+        gtot = gg + gl[..., :p].sum(1)
+        rhs = -(gtot - (HgxI @ gx[..., None])[..., 0].sum(1))
         S = 0.5 * (S + np.swapaxes(S, 1, 2))
         if self.joint:
             ev, V = np.linalg.eigh(S)
             shift = np.maximum(0.0, -ev[:, :1] + 1e-10 * np.abs(ev).max(1, keepdims=True))
-            dg = np.einsum("nij,nj->ni", V, np.einsum("nji,nj->ni", V, rhs) / (ev + shift))
+            dg = (V @ ((np.swapaxes(V, 1, 2) @ rhs[..., None])[..., 0] / (ev + shift))[..., None])[..., 0]
         else:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
-        dx = -np.einsum("nmij,nmj->nmi", Inv, gx + np.einsum("nmji,nj->nmi", Hgx, dg))
-        dec = -((gg + gl[..., :p].sum(1)) * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        dx = -(Inv @ (gx + (np.swapaxes(Hgx, -1, -2) @ dg[:, None, :, None])[..., 0])[..., None])[..., 0]
+        dec = -(gtot * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
         return dg, dx, dec
 
     def step(self, g, x, tau, active):
         """One damped Newton step for the active problems; returns (g, x, decrement^2)."""
-        dg, dx, dec = self.newton(g, x, tau)
+        P0 = self._parts(g, x)
+        dg, dx, dec = self.newton(g, x, tau, P0)
         dg[~active] = 0.0
         dx[~active] = 0.0
         decpos = np.maximum(dec, 0.0)
@@ -453,12 +638,10 @@ class _Batch:
             decpos = decpos * f
         # every argument is a quadratic polynomial in the step length (bilinear in (w, x)): fit it
         # exactly from three evaluations, then the backtracking trials are cheap
-        P0 = self._parts(g, x)
-        P1 = self._parts(g + dg, x + dx)
-        Pm = self._parts(g - dg, x - dx)
+        P1m = self._parts(np.stack([g + dg, g - dg]), np.stack([x + dx, x - dx]))  # both ends at once
 
         def quad(k):
-            q0, q1, qm = P0[k], P1[k], Pm[k]
+            q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
         A, Y, Lq, Tq = quad(0), quad(1), quad(2), quad(3)
@@ -466,8 +649,8 @@ class _Batch:
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
 
-        def f(al):
-            Al = al[:, None]
+        def f(al):  # al (K, N): K trial lengths at once
+            Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
             lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
@@ -477,17 +660,16 @@ class _Batch:
             ny = np.sqrt((y * y).sum(-1))
             sc = (a - ny) * (a + ny)
             nx = np.hypot(xx[..., 0], xx[..., 1])
-            sb = (targ[:, None] - nx) * (targ[:, None] + nx)
+            sb = (targ[..., None] - nx) * (targ[..., None] + nx)
             se = E_BALL**2 - (ee * ee).sum(-1)
-            ok = (a > ny).all(1) & (targ > 0) & (sb > 0).all(1) & (se > 0)
-            ok &= np.where(spin, lin > 0, True).all(axis=(1, 2))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                v = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sb > 0, sb, 1.0)).sum(1)
-                v -= np.log(np.where(spin & (lin > 0), lin, 1.0)).sum(axis=(1, 2))
-                v -= np.log(np.where(se > 0, se, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
+                v = -np.log(sc).sum(-1) - np.log(sb).sum(-1)
+                v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
+                v -= np.log(se)
+            ok = (v < np.inf) & (a > ny).all(-1) & (targ > 0)
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
-        alpha = _backtrack(f, decpos, active)
+        alpha = _backtrack_trials(f, decpos, active)
         alpha[~active] = 0.0
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
@@ -541,8 +723,27 @@ class _Fixed:
         return Hs, GaGa
 
 
+def _hess_blocks(F, D: StructuralData):
+    """The constant Hessians of :meth:`_Fixed.hessians` split into the blocks the Newton system uses:
+    for ``Hs`` (of a^2 - |y|^2) and ``GaGa`` (of the soft linear pair; ``None`` without one), the
+    global block flattened (N, m, 16), the two columns of the global-x block (N, m, 4) each and the x
+    block (N, m, 3) as (xx11, xx12, xx22)."""
+    Hs, GaGa = F.hessians(D)
+
+    def split(H):
+        N, m = H.shape[:2]
+        return (np.ascontiguousarray(H[..., :4, :4]).reshape(N, m, 16), H[..., :4, 4].copy(), H[..., :4, 5].copy(),
+                np.stack([H[..., 4, 4], H[..., 4, 5], H[..., 5, 5]], axis=-1))
+
+    return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
+
+
+#: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
+TAU_STALL = 1e-10
+
+
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
-                 tau_stall=1e-10):
+                 tau_stall=TAU_STALL):
     N, m = len(phi), D.m
     F = _Fixed(D, phi)
     nu = D.nu
@@ -564,7 +765,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             mg = np.minimum(mg, np.where(spin, F.a0 - np.abs(F.lin), np.inf))
         th = mg.min(1) - 1.0
-    Hs, GaGa = F.hessians(D)
+    HB = list(_hess_blocks(F, D))
     done = np.zeros(N, dtype=bool)
     infeasible = np.zeros(N, dtype=bool)
     converged = np.zeros(N, dtype=bool)
@@ -573,13 +774,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    eye2 = np.eye(2)
+    Dn, Do, Dt = D.n[None], D.o[None], D.t[None]
+    muc = mu[..., None]
 
     def flush(sel):
         o = orig[sel]
         out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
         out_tau[o], out_e[o], out_x[o], out_conv[o] = tau[sel], e[sel], x[sel], converged[sel]
         out_shift[o] = F.shift[sel]
+
+    def rehess(sel):
+        new = _hess_blocks(F.subset(np.flatnonzero(sel)), D)
+        for h, hn in zip(HB, new):
+            if h is not None:
+                h[sel] = hn
 
     it = 0
     while not done.all() and it < max_iter:
@@ -589,7 +797,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             k = np.flatnonzero(~done)
             orig, e, th, x, tau, phase = orig[k], e[k], th[k], x[k], tau[k], phase[k]
             done, infeasible, converged = done[k], infeasible[k], converged[k]
-            Hs, GaGa = Hs[k], GaGa[k]
+            HB = [None if h is None else h[k] for h in HB]
             F = F.subset(k)
             N = len(orig)
         x1, x2 = x[..., 0], x[..., 1]
@@ -599,67 +807,79 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         ny = np.sqrt(y0 * y0 + y1 * y1 + F.y2 * F.y2)
         s = (a - ny) * (a + ny)
         inv = 1.0 / s
-        # gradient of s in the local variables
-        gs = np.empty((N, m, 6))
-        gs[..., 0:3] = 2 * a[..., None] * D.n[None] - 2 * mu[..., None] * (y0[..., None] * D.o[None] + y1[..., None] * D.t[None])
-        gs[..., 3] = -2 * a * F.gamma[:, None]
-        gs[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
-        gs[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
-        gl = -gs * inv[..., None]
-        Hl = gs[..., :, None] * gl[..., None, :]
-        Hl *= -inv[..., None, None]
-        Hl -= Hs * inv[..., None, None]
+        # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
+        U = np.empty((N, m, 6))
+        U[..., 0:3] = 2 * a[..., None] * Dn - 2 * muc * (y0[..., None] * Do + y1[..., None] * Dt)
+        U[..., 3] = -2 * a * F.gamma[:, None]
+        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
+        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
+        U *= inv[..., None]
+        gl = -U
         if spin is not None:
             lm = np.where(spin, a - F.lin, 1.0)
             lp = np.where(spin, a + F.lin, 1.0)
             w1 = np.where(spin, 1.0 / lm + 1.0 / lp, 0.0)
             w2 = np.where(spin, 1.0 / lm**2 + 1.0 / lp**2, 0.0)
-            gl[..., 0:3] -= w1[..., None] * D.n[None]
+            gl[..., 0:3] -= w1[..., None] * Dn
             gl[..., 3] += w1 * F.gamma[:, None]
             gl[..., 4] -= w1 * F.ax1
             gl[..., 5] -= w1 * F.ax2
-            Hl += GaGa * w2[..., None, None]
         targ = F.beta * th + F.T
         sb = targ[:, None] ** 2 - (x1 * x1 + x2 * x2)
         ib = 1.0 / sb
         gbt = 2 * (targ * F.beta)[:, None] * ib
-        gbx = -2 * x * ib[..., None]
+        gbx0, gbx1 = -2 * x1 * ib, -2 * x2 * ib
         gl[..., 3] -= gbt
-        gl[..., 4:6] -= gbx
-        Hl[..., 3, 3] += -2 * (F.beta**2)[:, None] * ib + gbt * gbt
-        Hl[..., 4:6, 4:6] += 2 * ib[..., None, None] * eye2 + gbx[..., :, None] * gbx[..., None, :]
-        Hl[..., 3, 4:6] += gbt[..., None] * gbx
-        Hl[..., 4:6, 3] += gbt[..., None] * gbx
+        gl[..., 4] -= gbx0
+        gl[..., 5] -= gbx1
+        # Hessian of the barrier per contact, H = U U^T - Hs / s (+ GaGa w2, + the ball's), in blocks:
+        # global (summed over the contacts), global-x columns, x (2 x 2)
+        Ug, U0, U1 = U[..., :4], U[..., 4], U[..., 5]
+        S = np.swapaxes(Ug, 1, 2) @ Ug
+        S += (-inv[:, None, :] @ HB[0]).reshape(N, 4, 4)
+        Hg0 = Ug * U0[..., None] - inv[..., None] * HB[1]
+        Hg1 = Ug * U1[..., None] - inv[..., None] * HB[2]
+        Cxx = HB[3]
+        h00 = U0 * U0 - inv * Cxx[..., 0] + 2 * ib + gbx0 * gbx0
+        h01 = U0 * U1 - inv * Cxx[..., 1] + gbx0 * gbx1
+        h11 = U1 * U1 - inv * Cxx[..., 2] + 2 * ib + gbx1 * gbx1
+        if spin is not None:
+            S += (w2[:, None, :] @ HB[4]).reshape(N, 4, 4)
+            Hg0 += w2[..., None] * HB[5]
+            Hg1 += w2[..., None] * HB[6]
+            h00 += w2 * HB[7][..., 0]
+            h01 += w2 * HB[7][..., 1]
+            h11 += w2 * HB[7][..., 2]
+        S[:, 3, 3] += (gbt * gbt - 2 * (F.beta**2)[:, None] * ib).sum(1)
+        Hg0[..., 3] += gbt * gbx0
+        Hg1[..., 3] += gbt * gbx1
         # global part: objective and the epsilon ball; Schur complement of the x blocks
         gg = gl[..., :4].sum(1)
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        S = Hl[..., :4, :4].sum(1)
         S[:, 0:3, 0:3] += 2 * np.eye(3) / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
-        h00, h01, h11 = Hl[..., 4, 4], Hl[..., 4, 5], Hl[..., 5, 5]
         det = h00 * h11 - h01 * h01
-        Inv = np.empty((N, m, 2, 2))
-        Inv[..., 0, 0] = h11 / det
-        Inv[..., 1, 1] = h00 / det
-        Inv[..., 0, 1] = Inv[..., 1, 0] = -h01 / det
-        Hgx = Hl[..., :4, 4:]
-        gx = gl[..., 4:]
-        HgxI = Hgx @ Inv
-        S -= (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
-        rhs = -(gg - (HgxI @ gx[..., None])[..., 0].sum(1))
+        i00, i01, i11 = h11 / det, -h01 / det, h00 / det
+        HI0 = Hg0 * i00[..., None] + Hg1 * i01[..., None]  # (Hgx Hxx^-1) columns
+        HI1 = Hg0 * i01[..., None] + Hg1 * i11[..., None]
+        S -= np.swapaxes(HI0, 1, 2) @ Hg0 + np.swapaxes(HI1, 1, 2) @ Hg1
+        gx0, gx1 = gl[..., 4], gl[..., 5]
+        rhs = -(gg - (HI0 * gx0[..., None] + HI1 * gx1[..., None]).sum(1))
         try:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
             dg = (np.linalg.pinv(S) @ rhs[..., None])[..., 0]
-        dx = -(Inv @ (gx + (np.swapaxes(Hgx, -1, -2) @ dg[:, None, :, None])[..., 0])[..., None])[..., 0]
-        dec = -(gg * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
+        q0 = gx0 + (Hg0 @ dg[:, :, None])[..., 0]
+        q1 = gx1 + (Hg1 @ dg[:, :, None])[..., 0]
+        dx1, dx2 = -(i00 * q0 + i01 * q1), -(i01 * q0 + i11 * q1)
+        dec = -(gg * dg).sum(1) - (gx0 * dx1 + gx1 * dx2).sum(1)
         active = ~done
         dg[done] = 0.0
-        dx[done] = 0.0
+        dx1[done] = 0.0
+        dx2[done] = 0.0
         # line search: every argument is affine along the step, so each trial is a few (N, m) polynomials
         de, dth = dg[:, 0:3], dg[:, 3]
-        dx1, dx2 = dx[..., 0], dx[..., 1]
         da = de @ n_ + F.ax1 * dx1 + F.ax2 * dx2 - (F.gamma * dth)[:, None]
         dy0 = mu * (de @ o_) - F.k * dx2
         dy1 = mu * (de @ t_) + F.k * dx1
@@ -671,27 +891,25 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         e1 = -2 * (e * de).sum(1)
         e2 = -(de * de).sum(1)
 
-        def barrier(al):
-            A = al[:, None]
+        def barrier(al):  # al (K, N): K trial lengths at once
+            A = al[..., None]
             sc = s + A * (c1 + A * c2)
             aa = a + A * da
             sbb = sb + A * (b1 + A * b2)
             see = se + al * (e1 + al * e2)
-            ok = (aa > 0).all(1) & (sc > 0).all(1) & (sbb > 0).all(1) & (see > 0) & (targ + al * dtg > 0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                f = -np.log(np.where(sc > 0, sc, 1.0)).sum(1) - np.log(np.where(sbb > 0, sbb, 1.0)).sum(1)
-                f -= np.log(np.where(see > 0, see, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
+                f = -np.log(sc).sum(-1) - np.log(sbb).sum(-1)
+                f -= np.log(see)
                 if spin is not None:
-                    lmm, lpp = aa - F.lin, aa + F.lin
-                    ok &= np.where(spin, (lmm > 0) & (lpp > 0), True).all(1)
-                    f -= np.where(spin, np.log(np.where(lmm > 0, lmm, 1.0)) + np.log(np.where(lpp > 0, lpp, 1.0)), 0.0).sum(1)
+                    f -= np.where(spin, np.log(aa - F.lin) + np.log(aa + F.lin), 0.0).sum(-1)
+            ok = (f < np.inf) & (aa > 0).all(-1) & (targ + al * dtg > 0)
             return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
 
-        alpha = _backtrack(barrier, np.maximum(dec, 0.0), active)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
-        x = x + alpha[:, None, None] * dx
+        x = x + alpha[:, None, None] * np.stack([dx1, dx2], axis=-1)
         # phase 1 -> 2 as soon as w > 0
         sw = active & (phase == 1) & (th > 0)
         if sw.any():
@@ -701,7 +919,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[sw] = np.maximum(th[sw], 1e-3) / nu
             dec[sw] = np.inf
-            Hs[sw], GaGa[sw] = _rehess(F, D, sw)
+            rehess(sw)
         cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
         p1 = cen & (phase == 1)
         # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
@@ -715,7 +933,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             t0 = np.hypot(x[deg, :, 0], x[deg, :, 1]).max(1)
             th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[deg] = np.maximum(th[deg], 1e-3) / nu
-            Hs[deg], GaGa[deg] = _rehess(F, D, deg)
+            rehess(deg)
             cen &= ~deg
             p1 &= ~deg
         inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
@@ -730,11 +948,6 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     flush(np.ones(N, dtype=bool))
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
-
-
-def _rehess(F, D, sel):
-    Hs, GaGa = F.subset(np.flatnonzero(sel)).hessians(D)
-    return Hs, GaGa
 
 
 @dataclass
@@ -782,8 +995,10 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     abandons those that can no longer beat it), and, before, once it exceeds the best current ``t`` of
     all candidates by more than ``travel_rtol`` (a heuristic: it would have to travel to another
     valley to win).
-    Returns the unit directions (K, 3), a mask of the candidates that reached ``tau_min`` centred,
-    their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
+    Returns the unit directions (K, 3), a mask of the candidates that reached ``tau_min`` centred at
+    every stage (one that moved on after ``stage_limit`` steps without centring is not counted: on
+    the degenerate minima of grasps 17 and 23 the joint solve creeps towards a point it cannot
+    attain, and may still reach ``tau_min``), their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
     and the number of Newton iterations."""
     phi0 = sol.phi[idx]
     K = len(idx)
@@ -800,6 +1015,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     done = np.zeros(K, dtype=bool)
     finished = np.zeros(K, dtype=bool)
     stage_its = np.zeros(K, dtype=int)
+    forced = np.zeros(K, dtype=bool)  # a stage left uncentred (stage_limit): not a converged local solve
     it = 0
     while not done.all() and it < max_iter:
         it += 1
@@ -811,6 +1027,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
             if finished.any():
                 done |= stuck
             else:
+                forced |= stuck & (tau > tau_min)
                 cen |= stuck & (tau > tau_min)
         fin = cen & (tau <= tau_min)
         done |= fin
@@ -840,7 +1057,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     nrm = np.linalg.norm(phi, axis=1)
     # unit phi: e and the cone arguments scale by 1 / |phi|, and so does the relaxation
     warm = (g[:, 0:3] / nrm[:, None], g[:, 5].copy(), x, tau, bt.shift / nrm)
-    return phi / nrm[:, None], finished, g[:, 5].copy(), warm, it
+    return phi / nrm[:, None], finished & ~forced, g[:, 5].copy(), warm, it
 
 
 @dataclass
@@ -857,6 +1074,22 @@ class SearchResult:
     newton_iterations: int
     refined: bool = True  # the joint local solve of the best candidate reached tau_min (centred to center_tol)
     relax: float = 0.0  # relaxation zeta_i >= -relax of the best direction (scaled; 0 when exact)
+
+
+def _solve_where(D: StructuralData, P: np.ndarray, todo: np.ndarray, cap: float, **kw) -> VSolution:
+    """:func:`solve_v` at the unit directions ``P[todo]``; the others reported infeasible (``v = inf``)."""
+    if todo.all():
+        return solve_v(D, P, cap, **kw)
+    K, m = len(P), D.m
+    out = VSolution(phi=P.copy(), v=np.full(K, np.inf), gap=np.full(K, np.inf), eps=np.zeros((K, 3)),
+                    x=np.zeros((K, m, 2)), tau=np.ones(K), converged=np.ones(K, dtype=bool), iterations=0,
+                    relax=np.zeros(K))
+    if todo.any():
+        sub = solve_v(D, P[todo], cap, **kw)
+        for name in ("phi", "v", "gap", "eps", "x", "tau", "converged", "relax"):
+            getattr(out, name)[todo] = getattr(sub, name)
+        out.iterations = sub.iterations
+    return out
 
 
 def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
@@ -882,9 +1115,12 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     P = P[keep]
     if len(P) == 0:
         return SearchResult(np.inf, fibonacci_sphere(1)[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], 0, 0, True)
-    coarse = solve_v(D, P, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
+    # the friction screen: directions certainly infeasible below the cap, even relaxed as phase 1 may relax
+    # a problem (zeta_i >= -3 nu tau_stall), keep their place among the neighbours with v = inf unsolved
+    todo = friction_lower_bound(D, P, relax=3 * D.nu * TAU_STALL) <= cap * (1 + 1e-9)
+    coarse = _solve_where(D, P, todo, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
     its = coarse.iterations
-    solves = len(P)
+    solves = int(todo.sum())
     loc = _neighbour_minima(P, coarse.v, neighbours)
     if loc.size == 0:
         return SearchResult(np.inf, P[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], solves, its, True)
@@ -1083,6 +1319,8 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
             th = np.arange(ring) * (2 * np.pi / ring)
             P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
             P /= np.linalg.norm(P, axis=1, keepdims=True)
+            if (friction_lower_bound(D, P) > stop_at).all():
+                continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
             S = np.zeros(D.m, dtype=bool)
             S[[i, j]] = True
             t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
