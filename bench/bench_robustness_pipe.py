@@ -2,8 +2,8 @@
 
 Everything is measured in this one process; ratios are against baselines run here:
 
-* baseline A: zeta*(0) of the pipe (rho = 0: the fixed-contact force-closure test plus the screening
-  sample, no curved regions);
+* baseline A: the force-closure test of the pipe at its nominal contacts (``closure.force_closure``:
+  zeta*(0), the fixed-contact problem, certified);
 * baseline B: zeta*(4) of Example 1 (the wedge, planar faces).
 
 Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspkit.closure import force_closure
 from graspkit.robustness import rho_s, zeta_star
 from graspkit.spec import load_grasp_file
 
@@ -97,9 +98,9 @@ def main() -> None:
     wedge = load_grasp_file(EX / "wedge.yaml")
     zeta_star(pipe, 3.0)  # warm up imports and caches
 
-    _, tA = timed(lambda: zeta_star(pipe, 0.0), args.repeat)
+    _, tA = timed(lambda: force_closure(pipe.grasp), args.repeat)
     _, tB = timed(lambda: zeta_star(wedge, 4.0), args.repeat)
-    print(f"baseline A  pipe zeta*(0):  {tA * 1e3:7.1f} ms")
+    print(f"baseline A  pipe force_closure (zeta*(0)): {tA * 1e3:7.1f} ms")
     print(f"baseline B  wedge zeta*(4): {tB * 1e3:7.1f} ms")
     z, t1 = timed(lambda: zeta_star(pipe, 3.0), args.repeat)
     print(f"Alg. 1      pipe zeta*(3) = {z.zeta_star:.10f}: {t1 * 1e3:7.1f} ms   ratio to A {t1 / tA:.2f}   "

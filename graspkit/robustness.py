@@ -50,8 +50,10 @@ exact :math:`\min_i g_i`; it converges quadratically at a smooth optimum (``meth
 iterations left) is dropped; one whose iteration does not converge -- a non-smooth optimum, e.g. a
 hard contact whose apex is on its region's boundary -- is polished instead, from the SQP's end point
 and then from its screening point, by the alternating ascent below (``method =
-"sample+sqp+alternating-ascent"``).  The ascent (the only local method at ``rho = 0`` and on curved
-regions) alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
+"sample+sqp+alternating-ascent"``).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
+force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
+(``method = "force-closure"``; no sample).  The ascent (the only local method on curved regions)
+alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
 :func:`graspkit._barrier.maximize_on_sphere` at those positions; each step cannot decrease
 :math:`\min_i g_i`, and its fixed points are KKT points of eq. (40); when it slows down, a Newton step
 on the joint first-order conditions (:func:`graspkit._curved_margins.kkt_newton`) takes over.  The
@@ -669,7 +671,8 @@ class RobustnessResult:
         How the optimum was polished: ``"sample+sqp"`` (planar faces, the SQP of
         :func:`graspkit._alg1_planar.sqp`), ``"sample+sqp+alternating-ascent"`` (some candidates also
         by the alternating ascent, where the SQP did not converge), ``"sample+alternating-ascent"``
-        (``rho = 0`` or curved regions); see the module docstring.
+        (curved regions), ``"force-closure"`` (``rho = 0``: the fixed-contact optimum of
+        :func:`graspkit.closure.force_closure`, certified there); see the module docstring.
     """
 
     zeta_star: float
@@ -831,6 +834,12 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         _SEED_CACHE.move_to_end(key)
         while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
             _SEED_CACHE.popitem(last=False)
+    if rho == 0.0:
+        # the contacts at their nominal points: zeta*(0) is the force-closure quality that
+        # graspkit.closure.force_closure computes with a certified bracket; its motion is the nominal seed
+        u = P.seeds["nominal"][0]
+        G, X = _margins(P, u[None], 0.0)
+        return _result(P, rho, tol, u, float(G.min()), G[0], X[0], "force-closure")
     chosen = _screen(P, U, rho, n_polish)
     best = None
     ends: list[np.ndarray] = []
@@ -875,6 +884,13 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0 and all(float(u @ w) < math.cos(1e-3) for w in P.warm):
         P.warm.append(u)
         del P.warm[:-4]
+    return _result(P, rho, tol, u, val, g, x, method)
+
+
+def _result(P: _Problem, rho: float, tol: float, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray,
+            method: str) -> RobustnessResult:
+    """The :class:`RobustnessResult` (at kappa = 1: the caller sets it) of the motion ``u`` with value
+    ``val``, margins ``g`` and worst-case offsets ``x``."""
     binding = tuple(int(i) for i in np.flatnonzero(g <= val + max(tol, 1e-7 * abs(val))))
     return RobustnessResult(
         zeta_star=val,

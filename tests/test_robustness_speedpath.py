@@ -107,3 +107,24 @@ def test_regions_built_once_per_source(wedge_file):
     b = robustness._resolve(other)[1]
     assert b is not a and len(b) == len(a)
     assert zeta_star(other, 2.0).zeta_star == zeta_star(wedge_file, 2.0).zeta_star
+
+
+@pytest.mark.parametrize("name", ["wedge.yaml", "pipe.yaml", 3, 7])
+def test_rho_zero_is_the_certified_force_closure_quality(name):
+    # at rho = 0 the contacts are fixed: zeta*(0) is force_closure's zeta*, inside its certified
+    # bracket, and above every motion of a sample of the sphere (the former sampled ascent's answer
+    # on these grasps agreed to 3e-16)
+    from graspkit.closure import force_closure
+
+    src = load_grasp_file(EXAMPLES / name) if isinstance(name, str) else _seeded_grasp(name)
+    grasp = src.grasp if isinstance(name, str) else src
+    for kappa in (1.0, 2.0):
+        res = zeta_star(src, 0.0, kappa)
+        fc = force_closure(grasp, kappa)
+        assert res.method == "force-closure"
+        assert res.zeta_star == pytest.approx(fc.zeta_star, abs=1e-12)
+        assert fc.bracket[0] - 1e-12 <= res.zeta_star <= fc.bracket[1] + 1e-12
+        U = robustness._sphere_sample(2000, np.random.default_rng(1))
+        vals = np.array([attained(grasp, u, np.array([c.position for c in grasp.contacts]), kappa).min() for u in U[::20]])
+        assert vals.max() <= res.zeta_star + 1e-12
+        assert attained(grasp, res.motion, res.worst_contacts, kappa).min() == pytest.approx(res.zeta_star, abs=1e-12)
