@@ -1168,9 +1168,9 @@ def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_s
     and the number of SOCPs."""
     starts, solves = pair_axis_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack))
     phis, axes, ok = [], [], []
-    for v, p, e, x, S in starts:
+    for v, p, e, x, S, sense in starts:
         if v <= best[0] * (1 + axis_slack):
-            ph, conv = polish_axis(D, S, x, v)
+            ph, conv = polish_axis(D, S, x, v, sense=sense)
             phis.append(ph)
             axes.append(S)
             ok.append(conv)
@@ -1294,52 +1294,55 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
     :func:`graspkit._rho_s_bound.cap_screen` over the whole swing cap (every axis through both discs of
     radius ``b``) exceeds ``best``: no such motion can beat it.  The SOCPs are solved to a gap of
     ``start_gap * b`` or ``start_iter`` Newton steps per phase, or until their lower bound reaches
-    ``stop_at``, only (they are starts of :func:`polish_axis`).  Returns for each remaining pair its best
-    attained ``(value, phi, eps, x, mask)`` (scaled), and the number of SOCPs."""
+    ``stop_at``, only (they are starts of :func:`polish_axis`).  Both senses of rotation are tried.  Returns
+    for each remaining pair and sense its best attained ``(value, phi, eps, x, mask, sense)`` (scaled),
+    and the number of SOCPs."""
     from . import _rho_s_bound as bd
 
     b_ = cap if best is None or not np.isfinite(best) else best
 
     H = np.flatnonzero(_hard(D))
     out, solves = [], 0
-    for a in range(len(H)):
-        for b in range(a + 1, len(H)):
-            i, j = H[a], H[b]
-            d = D.R0[i] - D.R0[j]
-            nd = float(np.linalg.norm(d))
-            if nd < 1e-9:
+    pairs = [(H[a], H[b]) for a in range(len(H)) for b in range(a + 1, len(H))]
+    # both senses of rotation about each axis: the consistent one depends on the geometry, not on the
+    # order of the contacts (grasp 17 with its contacts listed in reverse: 1.37 with one sense, 0.7478)
+    for (i, j), sense in ((pr, sg) for pr in pairs for sg in (1.0, -1.0)):
+        d = D.R0[i] - D.R0[j]
+        nd = float(np.linalg.norm(d))
+        if nd < 1e-9:
+            continue
+        p0 = sense * d / nd
+        swing = np.arcsin(min(1.0, 2 * b_ / nd))
+        if best is not None and 2 * b_ < nd:
+            if bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
                 continue
-            p0 = d / nd
-            swing = np.arcsin(min(1.0, 2 * b_ / nd))
-            if best is not None and 2 * b_ < nd:
-                if bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
-                    continue
-            h = min(0.1, 0.5 * swing)
-            Bs = tangent_basis(p0[None])[0]
-            th = np.arange(ring) * (2 * np.pi / ring)
-            P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
-            P /= np.linalg.norm(P, axis=1, keepdims=True)
-            if (friction_lower_bound(D, P) > stop_at).all():
-                continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
-            S = np.zeros(D.m, dtype=bool)
-            S[[i, j]] = True
-            t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
-            solves += len(P)
-            fin = np.isfinite(t)
-            if fin.any():
-                z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
-                t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
-            k = int(np.argmin(t))
-            if np.isfinite(t[k]):
-                out.append((float(t[k]), P[k], e[k], x[k], S))
+        h = min(0.1, 0.5 * swing)
+        Bs = tangent_basis(p0[None])[0]
+        th = np.arange(ring) * (2 * np.pi / ring)
+        P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
+        P /= np.linalg.norm(P, axis=1, keepdims=True)
+        if (friction_lower_bound(D, P) > stop_at).all():
+            continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
+        S = np.zeros(D.m, dtype=bool)
+        S[[i, j]] = True
+        t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
+        solves += len(P)
+        fin = np.isfinite(t)
+        if fin.any():
+            z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
+            t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
+        k = int(np.argmin(t))
+        if np.isfinite(t[k]):
+            out.append((float(t[k]), P[k], e[k], x[k], S, sense))
     return out, solves
 
 
-def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, max_iter: int = 100):
+def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, sense: float = 1.0,
+                max_iter: int = 100):
     r"""A local solve (SLSQP) over the motions that keep the two hard contacts ``S`` (bool (m,)) on the
     rotation axis: with :math:`r_i = R_{0i} + X_i` the axis is the line through :math:`r_i, r_j`,
-    :math:`\varphi = r_i - r_j`, :math:`\varepsilon = -\varphi\times r_i` (so :math:`\delta_i = \delta_j = 0`
-    identically), and the variables are ``(t, x)``; the other contacts keep the smooth cone constraints
+    :math:`\varphi = \pm(r_i - r_j)` (``sense``, ``i < j``), :math:`\varepsilon = -\varphi\times r_i` (so
+    :math:`\delta_i = \delta_j = 0` identically), and the variables are ``(t, x)``; the other contacts keep the smooth cone constraints
     of :func:`_smooth_cones`.  Returns the unit direction and whether SLSQP converged."""
     from scipy.optimize import minimize
 
@@ -1351,7 +1354,7 @@ def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, ma
     def motion(z):
         x = z[1:].reshape(m, 2)
         r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
-        phi = r[i] - r[j]
+        phi = sense * (r[i] - r[j])
         return phi, -np.cross(phi, r[i]), r, x
 
     def cons(z):

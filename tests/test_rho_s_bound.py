@@ -318,3 +318,19 @@ def test_default_search_reaches_the_certified_bracket(index):
     pos = P.r0 + res.x[:, 0:1] * P.o + res.x[:, 1:2] * P.t
     assert np.hypot(res.x[:, 0], res.x[:, 1]).max() <= res.value * (1 + 1e-12)
     assert attained_zeta(g, u, pos).min() >= -1e-12 * np.linalg.norm(u) * P.scale
+
+
+@pytest.mark.parametrize("index", [17, 23])
+def test_degenerate_minimum_does_not_depend_on_the_contact_order(index):
+    # rho^s is a property of the grasp, not of the order its contacts are listed in.  Step 6 of the
+    # search solved each pair's axis in one sense of rotation only (from the first listed contact to
+    # the second): grasp 17 with its contacts reversed gave 1.0084 (after a Brent fallback, 16 s) for
+    # the certified 0.7478 (bracket [0.74776, 0.74783], see above); both senses are tried now
+    from graspkit import Grasp
+    from graspkit.robustness import rho_s
+
+    g = seeded_planar_face_grasp(index)
+    fwd = rho_s(g, upper=10.0).rho_s
+    rev = rho_s(Grasp(list(g.contacts)[::-1]), upper=10.0).rho_s
+    assert rev == pytest.approx(fwd, rel=1e-9)
+    assert fwd == pytest.approx({17: 0.7478209, 23: 0.7169724}[index], abs=2e-7)
