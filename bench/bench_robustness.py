@@ -7,8 +7,9 @@ Everything is measured in this one process; the baseline is the paper-style bise
   and at rho = 4 and 2 cold (the rho-independent seeds computed in the call) and warm (reused);
 * rho^s by the structural direct method (``method="direct"``, barrier gap <= 4e-9, no bisection):
   value, error against the exact 2.5, time (best and median of --repeat runs), the ratio
-  bisection / direct, ratio to the 100 ms target; the bisection to 4e-9 (equal accuracy) and Brent's
-  root finding on zeta* (the former direct method) for reference;
+  bisection / direct, ratio to the 100 ms target; without --quick, the bisection to 4e-9 (equal
+  accuracy: the issue's ">= 10x faster than bisection" is read there) and Brent's root finding on
+  zeta* (the former direct method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
   the 3 s target;
 * zeta*(3), zeta*(4) and rho^s from 20 seeds: the spreads (must be <= 1e-8);
@@ -115,14 +116,14 @@ def main() -> None:
     print(f"direct    rho^s = {d.rho_s:.10f}  |rho^s - 2.5| = {abs(d.rho_s - 2.5):.1e}  gap {d.gap:.1e}  "
           f"certificate min zeta/scale = {d.certificate:.1e}  ({d.method}, {d.solves} SOCPs)")
     print(f"          time best {t_d * 1e3:.1f} ms, median {m_d * 1e3:.1f} ms (cpu {c_d * 1e3:.1f} ms)   "
-          f"bisection/direct time ratio {t_bis / t_d:.1f} (median {t_bis / m_d:.1f}; target >= 10)   "
+          f"bisection (eps_rho 1e-4, 3e4 x less accurate)/direct time ratio {t_bis / t_d:.1f} (median {t_bis / m_d:.1f})   "
           f"ratio to 100 ms target {t_d / 0.1:.2f}  (paper 13.84 s)")
     print(f"          agreement with the bisection: |direct - bisection| = {abs(d.rho_s - bis.rho_s):.1e} "
           f"(bisection tolerance 1e-4)")
     if not args.quick:
         be, t_be, _, _ = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
         print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs  {t_be:.3f} s   "
-              f"bisection/direct time ratio {t_be / t_d:.1f}")
+              f"bisection/direct time ratio {t_be / t_d:.1f} (the issue's target at equal accuracy: >= 10)")
         br, t_br, _, _ = timed(lambda: rho_s(gf, method="brent", upper=4.0))
         print(f"brent     rho^s = {br.rho_s:.10f}  {br.evaluations} runs  {t_br:.3f} s   brent/direct {t_br / t_d:.1f}")
 
