@@ -924,9 +924,16 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             x[ow[j]:ow[j + 1]] = lw / sol[j] if abs(sol[j]) > 1e-300 else 0.0
             e_ += 1
     steps = np.full(nx, 1e-7)
-    R = resid(x)
+
+    def resid_jac(z):
+        """The residual at ``z`` and its forward-difference Jacobian, from one batched evaluation (the
+        cost is per call more than per row: a trial point of the line search comes with its Jacobian,
+        used by the next iteration when the point is accepted)."""
+        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]))
+        return Rz[0], ((Rz[1:] - Rz[0]) / steps[:, None]).T
+
+    R, J = resid_jac(x)
     for _ in range(iters):
-        J = ((resid_many(x + np.diag(steps)) - R) / steps[:, None]).T  # forward differences, all columns at once
         try:
             dx = np.linalg.solve(J, -R)
         except np.linalg.LinAlgError:
@@ -936,7 +943,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         ro = float(np.max(np.abs(R)))
         for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
             xn = x + alpha * dx
-            Rn = resid(xn)
+            Rn, Jn = resid_jac(xn)
             rn = float(np.max(np.abs(Rn)))
             if rn < ro:
                 break
@@ -944,7 +951,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             if ro < 1e-8:
                 break  # at the finite-difference noise floor
             return None  # no decrease along the Newton direction: the model does not fit
-        x, R = xn, Rn
+        x, R, J = xn, Rn, Jn
         if rn <= tol or np.max(np.abs(dx)) <= 1e-12 or (rn < 1e-8 and rn > 0.1 * ro):
             break  # converged, or stagnating at the finite-difference noise floor
     lam = x[ol:ol + a]
