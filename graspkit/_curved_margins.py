@@ -764,6 +764,14 @@ def _position_map(geom, rho: float, offset: np.ndarray):
     return (lambda y: (r0 + y[:, :1] * o + y[:, 1:2] * t, const(y, n), const(y, o))), offset.copy(), np.array([rho, rho])
 
 
+def _slip(u: np.ndarray, r: np.ndarray, n: np.ndarray) -> tuple[float, float]:
+    r"""The tangential movement :math:`\|n\times\delta\|` and :math:`\|\delta\|` of motion ``u`` at the point
+    ``r`` with normal ``n`` (eq. 12)."""
+    d = u[:3] + _cross3(u[3:], r)
+    c = _cross3(n, d)
+    return math.sqrt(float(c @ c)), math.sqrt(float(d @ d))
+
+
 def apex_flags(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, rho: float,
                kink_rtol: float) -> tuple[bool, ...]:
     r"""Which active contacts :func:`kkt_newton` models at the apex of their cone for ``kink_rtol``:
@@ -773,9 +781,8 @@ def apex_flags(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, r
     for i in active:
         f, y, _ = _position_map(geoms[i], rho, offsets[i])
         r, n, _ = f(y[None] if len(y) else np.zeros((1, 0)))
-        d = u[:3] + np.cross(u[3:], r[0])
-        q = float(np.linalg.norm(np.cross(n[0], d)))
-        flags.append(bool(codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)))
+        q, nd = _slip(u, r[0], n[0])
+        flags.append(bool(codes[i] != 0 and q <= kink_rtol * max(nd, 1e-300)))
     return tuple(flags)
 
 
@@ -814,19 +821,19 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     """
     act = [int(i) for i in active]
     a = len(act)
-    maps, y0, scl, kink = [], [], [], []
+    maps, y0, scl, kink, frm = [], [], [], [], []
     for i in act:
         f, y, sc = _position_map(geoms[i], rho, offsets[i])
         r, n, o = f(y[None] if len(y) else np.zeros((1, 0)))
-        d = u[:3] + np.cross(u[3:], r[0])
-        q = float(np.linalg.norm(np.cross(n[0], d)))
         if kinks is not None:
             at_apex = bool(kinks[len(maps)])
         else:
-            at_apex = codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)
+            q, nd = _slip(u, r[0], n[0])
+            at_apex = codes[i] != 0 and q <= kink_rtol * max(nd, 1e-300)
         if at_apex and codes[i] != 1:
             return None  # a soft contact at the apex: not handled
         maps.append(f)
+        frm.append((r, n, o))
         y0.append(y)
         scl.append(sc)
         kink.append(bool(at_apex))
@@ -895,18 +902,18 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         x[oy[j]:oy[j + 1]] = y0[j]
     cols, vals0 = [], []
     for j, i in enumerate(act):
-        r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
+        r, n, o = frm[j]
         _, g = zeta_grad_u(u, r[0], n[0], 1 if kink[j] else int(codes[i]), 0.0 if kink[j] else float(mu[i]), float(ms[i]))
         cols.append(g)
-        d = u[:3] + np.cross(u[3:], r[0])
+        d = u[:3] + _cross3(u[3:], r[0])
         vals0.append(float(n[0] @ d) if kink[j] else float(zeta_values(u[None, :3], u[None, 3:], r[:1], n[:1], int(codes[i]), float(mu[i]), float(ms[i]))[0, 0]))
     extra = []
     for j, i in enumerate(act):
         if kink[j]:
-            r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
-            tt = np.cross(n[0], o[0])
+            r, n, o = frm[j]
+            tt = _cross3(n[0], o[0])
             for v in (o[0], tt):
-                extra.append(-mu[i] * np.concatenate([v, np.cross(r[0], v)]))
+                extra.append(-mu[i] * np.concatenate([v, _cross3(r[0], v)]))
     A = np.zeros((7, a + 1 + len(extra)))
     A[:6, :a] = np.array(cols).T
     A[:6, a] = -2.0 * u

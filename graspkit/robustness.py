@@ -506,6 +506,10 @@ def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
     return gain * (min(left, q / (1.0 - q)) if q < 1.0 else left)
 
 
+#: Curved regions: the bands of _newton_steps' active sets, in the order tried.
+_BANDS_CURVED = (1e-3, 1e-6)
+
+
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
     r""":func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
     the minimum of g; returns (u, value, G, X, settled) after the exact inner maximisation, or None.
@@ -532,7 +536,7 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
     # active sets: the contacts within a band of the minimum; a contact whose worst position has a
     # slip below kink_rtol (relative) is modelled at the apex of its cone (the alternation crawls
     # towards such points, so a loose threshold first, then the smooth model)
-    for band in (1e-6, 1e-3):
+    for band in _BANDS_CURVED if P.curved else (1e-6, 1e-3):
         act = tuple(int(i) for i in np.flatnonzero(g <= val + band * P.scale))
         for kink_rtol in (1e-2, 1e-7):
             kinks = apex_flags(u, x, act, geoms, P.code, rho, kink_rtol)
