@@ -506,7 +506,10 @@ def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
     return gain * (min(left, q / (1.0 - q)) if q < 1.0 else left)
 
 
-#: Curved regions: the bands of _newton_steps' active sets, in the order tried.
+#: Curved regions: the bands of _newton_steps' active sets, in the order tried: the wide one first (on
+#: the pipe of Example 2 the first fixed-contact optimum of every ascent has C2 and C3 within 1e-3 but
+#: not 1e-6 of the minimum, and the narrow band's model, C1 alone or C1 + C2, always failed, after
+#: four residual evaluations; tests/test_curved_newton_steps.py).  Planar faces keep (1e-6, 1e-3).
 _BANDS_CURVED = (1e-3, 1e-6)
 
 
