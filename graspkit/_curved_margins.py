@@ -867,9 +867,19 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
         return vals, g, None
 
-    def resid_many(X):
+    # resid_jac's rows z + steps e_c move contact j's position only for c in its y-block: the others
+    # take the positions (and frames) of row 0
+    jac_rows = [np.r_[0, 1 + oy[j]:1 + oy[j + 1]] for j in range(a)]
+    jac_maps = []
+    for j in range(a):
+        m = np.zeros(1 + nx, dtype=int)
+        m[1 + oy[j]:1 + oy[j + 1]] = np.arange(1, ks[j] + 1)
+        jac_maps.append(m)
+
+    def resid_many(X, jac=False):
         """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass: the finite-difference
-        Jacobian's columns at once)."""
+        Jacobian's columns at once).  ``jac``: X is ``z`` and ``z + steps e_c`` for every column c (see
+        resid_jac); the surface frames are evaluated at the distinct positions only."""
         B = len(X)
         U = X[:, :6]
         lam = X[:, ol:ol + a]
@@ -880,8 +890,13 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             k, st = ks[j], stencils[j]
             y = X[:, oy[j]:oy[j + 1]]
             S = len(st)
-            q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
-            r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
+            if jac and k:
+                yd = y[jac_rows[j]]
+                q = (yd[:, None, :] + st[None] * scl[j]).reshape(len(yd) * S, k)
+                r, n, o = (v.reshape(len(yd), S, 3)[jac_maps[j]] for v in maps[j](q))
+            else:
+                q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
+                r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
             vals, g, T = psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
             Ru = Ru + lam[:, j:j + 1] * g
             if k:
@@ -936,7 +951,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         """The residual at ``z`` and its forward-difference Jacobian, from one batched evaluation (the
         cost is per call more than per row: a trial point of the line search comes with its Jacobian,
         used by the next iteration when the point is accepted)."""
-        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]))
+        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]), jac=True)
         return Rz[0], ((Rz[1:] - Rz[0]) / steps[:, None]).T
 
     R, J = resid_jac(x)
