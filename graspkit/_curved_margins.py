@@ -764,6 +764,14 @@ def _position_map(geom, rho: float, offset: np.ndarray):
     return (lambda y: (r0 + y[:, :1] * o + y[:, 1:2] * t, const(y, n), const(y, o))), offset.copy(), np.array([rho, rho])
 
 
+def _slip(u: np.ndarray, r: np.ndarray, n: np.ndarray) -> tuple[float, float]:
+    r"""The tangential movement :math:`\|n\times\delta\|` and :math:`\|\delta\|` of motion ``u`` at the point
+    ``r`` with normal ``n`` (eq. 12)."""
+    d = u[:3] + _cross3(u[3:], r)
+    c = _cross3(n, d)
+    return math.sqrt(float(c @ c)), math.sqrt(float(d @ d))
+
+
 def apex_flags(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, rho: float,
                kink_rtol: float) -> tuple[bool, ...]:
     r"""Which active contacts :func:`kkt_newton` models at the apex of their cone for ``kink_rtol``:
@@ -773,9 +781,8 @@ def apex_flags(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, r
     for i in active:
         f, y, _ = _position_map(geoms[i], rho, offsets[i])
         r, n, _ = f(y[None] if len(y) else np.zeros((1, 0)))
-        d = u[:3] + np.cross(u[3:], r[0])
-        q = float(np.linalg.norm(np.cross(n[0], d)))
-        flags.append(bool(codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)))
+        q, nd = _slip(u, r[0], n[0])
+        flags.append(bool(codes[i] != 0 and q <= kink_rtol * max(nd, 1e-300)))
     return tuple(flags)
 
 
@@ -814,19 +821,19 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     """
     act = [int(i) for i in active]
     a = len(act)
-    maps, y0, scl, kink = [], [], [], []
+    maps, y0, scl, kink, frm = [], [], [], [], []
     for i in act:
         f, y, sc = _position_map(geoms[i], rho, offsets[i])
         r, n, o = f(y[None] if len(y) else np.zeros((1, 0)))
-        d = u[:3] + np.cross(u[3:], r[0])
-        q = float(np.linalg.norm(np.cross(n[0], d)))
         if kinks is not None:
             at_apex = bool(kinks[len(maps)])
         else:
-            at_apex = codes[i] != 0 and q <= kink_rtol * max(float(np.linalg.norm(d)), 1e-300)
+            q, nd = _slip(u, r[0], n[0])
+            at_apex = codes[i] != 0 and q <= kink_rtol * max(nd, 1e-300)
         if at_apex and codes[i] != 1:
             return None  # a soft contact at the apex: not handled
         maps.append(f)
+        frm.append((r, n, o))
         y0.append(y)
         scl.append(sc)
         kink.append(bool(at_apex))
@@ -860,9 +867,19 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
         return vals, g, None
 
-    def resid_many(X):
+    # resid_jac's rows z + steps e_c move contact j's position only for c in its y-block: the others
+    # take the positions (and frames) of row 0
+    jac_rows = [np.r_[0, 1 + oy[j]:1 + oy[j + 1]] for j in range(a)]
+    jac_maps = []
+    for j in range(a):
+        m = np.zeros(1 + nx, dtype=int)
+        m[1 + oy[j]:1 + oy[j + 1]] = np.arange(1, ks[j] + 1)
+        jac_maps.append(m)
+
+    def resid_many(X, jac=False):
         """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass: the finite-difference
-        Jacobian's columns at once)."""
+        Jacobian's columns at once).  ``jac``: X is ``z`` and ``z + steps e_c`` for every column c (see
+        resid_jac); the surface frames are evaluated at the distinct positions only."""
         B = len(X)
         U = X[:, :6]
         lam = X[:, ol:ol + a]
@@ -873,8 +890,13 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             k, st = ks[j], stencils[j]
             y = X[:, oy[j]:oy[j + 1]]
             S = len(st)
-            q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
-            r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
+            if jac and k:
+                yd = y[jac_rows[j]]
+                q = (yd[:, None, :] + st[None] * scl[j]).reshape(len(yd) * S, k)
+                r, n, o = (v.reshape(len(yd), S, 3)[jac_maps[j]] for v in maps[j](q))
+            else:
+                q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
+                r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
             vals, g, T = psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
             Ru = Ru + lam[:, j:j + 1] * g
             if k:
@@ -895,18 +917,18 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         x[oy[j]:oy[j + 1]] = y0[j]
     cols, vals0 = [], []
     for j, i in enumerate(act):
-        r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
+        r, n, o = frm[j]
         _, g = zeta_grad_u(u, r[0], n[0], 1 if kink[j] else int(codes[i]), 0.0 if kink[j] else float(mu[i]), float(ms[i]))
         cols.append(g)
-        d = u[:3] + np.cross(u[3:], r[0])
+        d = u[:3] + _cross3(u[3:], r[0])
         vals0.append(float(n[0] @ d) if kink[j] else float(zeta_values(u[None, :3], u[None, 3:], r[:1], n[:1], int(codes[i]), float(mu[i]), float(ms[i]))[0, 0]))
     extra = []
     for j, i in enumerate(act):
         if kink[j]:
-            r, n, o = maps[j](y0[j][None] if ks[j] else np.zeros((1, 0)))
-            tt = np.cross(n[0], o[0])
+            r, n, o = frm[j]
+            tt = _cross3(n[0], o[0])
             for v in (o[0], tt):
-                extra.append(-mu[i] * np.concatenate([v, np.cross(r[0], v)]))
+                extra.append(-mu[i] * np.concatenate([v, _cross3(r[0], v)]))
     A = np.zeros((7, a + 1 + len(extra)))
     A[:6, :a] = np.array(cols).T
     A[:6, a] = -2.0 * u
@@ -924,9 +946,16 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             x[ow[j]:ow[j + 1]] = lw / sol[j] if abs(sol[j]) > 1e-300 else 0.0
             e_ += 1
     steps = np.full(nx, 1e-7)
-    R = resid(x)
+
+    def resid_jac(z):
+        """The residual at ``z`` and its forward-difference Jacobian, from one batched evaluation (the
+        cost is per call more than per row: a trial point of the line search comes with its Jacobian,
+        used by the next iteration when the point is accepted)."""
+        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]), jac=True)
+        return Rz[0], ((Rz[1:] - Rz[0]) / steps[:, None]).T
+
+    R, J = resid_jac(x)
     for _ in range(iters):
-        J = ((resid_many(x + np.diag(steps)) - R) / steps[:, None]).T  # forward differences, all columns at once
         try:
             dx = np.linalg.solve(J, -R)
         except np.linalg.LinAlgError:
@@ -936,7 +965,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         ro = float(np.max(np.abs(R)))
         for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
             xn = x + alpha * dx
-            Rn = resid(xn)
+            Rn, Jn = resid_jac(xn)
             rn = float(np.max(np.abs(Rn)))
             if rn < ro:
                 break
@@ -944,7 +973,7 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             if ro < 1e-8:
                 break  # at the finite-difference noise floor
             return None  # no decrease along the Newton direction: the model does not fit
-        x, R = xn, Rn
+        x, R, J = xn, Rn, Jn
         if rn <= tol or np.max(np.abs(dx)) <= 1e-12 or (rn < 1e-8 and rn > 0.1 * ro):
             break  # converged, or stagnating at the finite-difference noise floor
     lam = x[ol:ol + a]

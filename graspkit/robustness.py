@@ -506,6 +506,13 @@ def _crawl_reach(gain: float, last_gain: float, left: int) -> float:
     return gain * (min(left, q / (1.0 - q)) if q < 1.0 else left)
 
 
+#: Curved regions: the bands of _newton_steps' active sets, in the order tried: the wide one first (on
+#: the pipe of Example 2 the first fixed-contact optimum of every ascent has C2 and C3 within 1e-3 but
+#: not 1e-6 of the minimum, and the narrow band's model, C1 alone or C1 + C2, always failed, after
+#: four residual evaluations; tests/test_curved_newton_steps.py).  Planar faces keep (1e-6, 1e-3).
+_BANDS_CURVED = (1e-3, 1e-6)
+
+
 def _newton_step(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.ndarray, rho: float):
     r""":func:`graspkit._curved_margins.kkt_newton` from (u, worst positions x), for the contacts near
     the minimum of g; returns (u, value, G, X, settled) after the exact inner maximisation, or None.
@@ -532,7 +539,7 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
     # active sets: the contacts within a band of the minimum; a contact whose worst position has a
     # slip below kink_rtol (relative) is modelled at the apex of its cone (the alternation crawls
     # towards such points, so a loose threshold first, then the smooth model)
-    for band in (1e-6, 1e-3):
+    for band in _BANDS_CURVED if P.curved else (1e-6, 1e-3):
         act = tuple(int(i) for i in np.flatnonzero(g <= val + band * P.scale))
         for kink_rtol in (1e-2, 1e-7):
             kinks = apex_flags(u, x, act, geoms, P.code, rho, kink_rtol)
