@@ -295,3 +295,47 @@ def test_degenerate_minimum_found_by_the_default_search():
     d = np.linalg.norm(r.worst_contacts - np.array([c.position for c in g.contacts]), axis=1)
     assert d.max() <= r.rho_s * (1 + 1e-12)
     assert zeta_definition(g, r.motion, r.worst_contacts).min() >= -1e-9
+
+
+# rho^s of seeded planar-face grasps (graspkit.testing), as in test_random_grasp_attained and
+# tests/test_rho_s_bound.py; 17 and 23 have degenerate minima (a rotation about an axis through two
+# moved hard contacts)
+_SEEDED_RHO_S = {12: 0.7415184895, 17: 0.7478208916, 23: 0.7169723592, 24: 1.5956647383}
+
+
+@pytest.mark.parametrize("index", sorted(_SEEDED_RHO_S))
+def test_rigid_motion_and_units_seeded(index):
+    # the issue: rho^s unchanged by a rigid motion of the whole grasp, scaled by a change of length unit
+    # (x -> s x, mu_spin -> s mu_spin); here on random grasps, where the world-frame sample of the
+    # sphere of rotation directions lands elsewhere relative to the grasp
+    from graspkit.testing import random_rotation
+
+    g = _seeded_grasp(index)
+    base = rho_s(g, upper=10.0).rho_s
+    assert base == pytest.approx(_SEEDED_RHO_S[index], abs=2e-9)
+    rng = np.random.default_rng(40 + index)
+    for s in (1.0, 0.001, 25.4):  # mm -> m, mm -> in^-1 ...
+        R, p = random_rotation(rng, 3), rng.uniform(-50, 50, 3) * s
+        got = rho_s(g.moved(R, p, scale=s), upper=10.0 * s).rho_s
+        assert got == pytest.approx(s * base, rel=1e-7), (s, R.tolist(), p.tolist())
+
+
+@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError, reason=(
+    "rho_s raises LinAlgError 'Eigenvalues did not converge' on rotated copies of seeded grasps "
+    "(grasp 7 rotated: rho^s = 2.8958509649 unrotated and translated; grasp 23 rotated, scale 25.4: "
+    "0.7169723592 * 25.4 expected): _rho_s_structural.search, the retry branch (best candidate not "
+    "converged -> solve_v at retry_tau -> refine), Barrier.derivatives divides by sb = targ^2 - |x|^2 = 0 "
+    "and the NaN Hessian reaches np.linalg.eigh in Barrier.newton"))
+@pytest.mark.parametrize("index, R, p, s", [
+    (7, [[-0.007128138028424935, 0.9983046474110461, 0.05776695080887663],
+         [0.7559145390821468, 0.04319738863136599, -0.6532435956208499],
+         [-0.6546314988239366, 0.03901046747910328, -0.7549409143599175]], [0.0, 0.0, 0.0], 1.0),
+    (23, [[0.28459618701904454, 0.6251258160960201, 0.7267893259979163],
+          [0.6845895234918019, 0.39818737845618796, -0.6105603950171155],
+          [-0.6710754016200328, 0.6713155187305544, -0.31463197493585776]],
+     [-25.56198502900484, 48.686952555748746, 11.03502329252207], 25.4),
+])
+def test_rigid_motion_seeded_does_not_raise(index, R, p, s):
+    base = {7: 2.8958509649, 23: 0.7169723592}[index]
+    got = rho_s(_seeded_grasp(index).moved(np.array(R), np.array(p), scale=s), upper=10.0 * s).rho_s
+    assert got == pytest.approx(s * base, rel=1e-7)
