@@ -176,3 +176,55 @@ def test_zeta_star_grasp_7_at_rho_1_does_not_depend_on_the_contact_order():
 def test_zeta_star_grasp_17_in_every_order_does_not_raise():
     assert _zeta_seeded(17, 2.5) == pytest.approx(0.0518007599582, abs=1e-9)
     assert _zeta_seeded(17, 2.5, (2, 3, 1, 0)) == pytest.approx(0.0518007599582, abs=1e-8)
+
+
+# ----------------------------------------------------------------------------- frame: attained values
+
+
+def _attained_check(index, u, x, rho):
+    """min_i zeta_i(u, x_i) recomputed from the definitions (graspkit.testing.attained_zeta), after
+    checking every x_i is on contact i's plane within rho of it: a lower bound of zeta*(rho)."""
+    from graspkit.testing import attained_zeta
+
+    g = seeded_planar_face_grasp(index)
+    x = np.asarray(x)
+    assert np.linalg.norm(x - g.positions, axis=1).max() <= rho * (1 + 1e-12)
+    assert np.abs(np.einsum("ij,ij->i", x - g.positions, g.normals)).max() <= 1e-9
+    return float(attained_zeta(g, u, x).min())
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "zeta_star(seeded grasp 40, 1.0) = -0.0966602093 in the listed frame; the same grasp rotated about "
+    "the origin (R from default_rng(540), zeta* is invariant under it) gives -0.0950110045, and that "
+    "motion and placement mapped back attain -0.0950110045 on the unrotated grasp: Algorithm 1's "
+    "sphere sample (world frame) misses the basin of the maximum, 1.65e-3 short"))
+def test_zeta_star_grasp_40_reaches_an_attained_value():
+    u = [0.6571986887706214, -0.7296423440163377, -0.15877381401388976, -0.06906573799966396,
+         -0.06493943863416861, 0.03893073881194694]
+    x = [[2.676146661887415, -1.7061973175378427, -6.065805438785698],
+         [-3.934296538121361, 8.002303968345757, -8.170840452141748],
+         [-10.375804733496398, 8.653116567158158, 7.232695849217965],
+         [3.2604264806048424, 0.27682964193173115, 9.35868424267907],
+         [-1.5119424003968684, -10.373765894984317, -0.5553510211055616],
+         [0.6032365633640466, 1.8702246509974174, 8.190132195810001],
+         [-8.86472545271743, 6.846387942553467, -0.5005591537293149]]
+    att = _attained_check(40, u, x, 1.0)
+    assert att == pytest.approx(-0.0950110045, abs=1e-9)
+    assert _zeta_seeded(40, 1.0) >= att - 1e-9
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "rho_s(seeded grasp 59, upper=10) = 1.2291539034 (direct, default sphere_samples=300), but at "
+    "rho = 1.2 a motion and a placement within 1.2 attain min_i zeta_i = +8.46e-4 > 0 (not "
+    "force-closure), so rho^s < 1.2; sphere_samples=1000 or 3000 give 1.1916281598, and the grasp "
+    "rotated (Brent fallback after the refinement failed, 88 s) 1.1916319901: the structural search's "
+    "300-point world-frame sample misses the minimum's basin"))
+def test_rho_s_grasp_59_is_below_an_attained_consistent_radius():
+    u = [-0.0923223556017398, 0.5888217442293813, 0.6857761108997721, 0.317185797230834,
+         0.2260364530045047, -0.15092168116669347]
+    x = [[-3.6650188810819877, 2.5819709440576126, -6.805621030357119],
+         [-5.536767252901926, -6.107585551378939, 4.4888741597955475],
+         [5.179506850311167, 0.753082775234984, -9.552605422495642],
+         [9.599839285668502, 8.01872891260025, -3.340099411976839]]
+    assert _attained_check(59, u, x, 1.2) > 8e-4
+    assert _rho_s_seeded(59) <= 1.2
