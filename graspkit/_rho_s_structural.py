@@ -600,19 +600,35 @@ class _Batch:
     def newton(self, g, x, tau, parts=None):
         """Newton direction (dg, dx) and the squared decrement, shape (N,)."""
         p = self.p
-        gl, gg, Hgg, Hgx, Hxx = self.derivatives(g, x, tau, parts)
-        gx = gl[..., p:]
-        det = Hxx[..., 0, 0] * Hxx[..., 1, 1] - Hxx[..., 0, 1] * Hxx[..., 1, 0]
-        Inv = np.empty_like(Hxx)
-        Inv[..., 0, 0] = Hxx[..., 1, 1] / det
-        Inv[..., 1, 1] = Hxx[..., 0, 0] / det
-        Inv[..., 0, 1] = -Hxx[..., 0, 1] / det
-        Inv[..., 1, 0] = -Hxx[..., 1, 0] / det
-        HgxI = Hgx @ Inv
-        S = Hgg - (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
-        gtot = gg + gl[..., :p].sum(1)
-        rhs = -(gtot - (HgxI @ gx[..., None])[..., 0].sum(1))
+        with np.errstate(divide="ignore", invalid="ignore"):  # boundary points: see ``bad`` below
+            gl, gg, Hgg, Hgx, Hxx = self.derivatives(g, x, tau, parts)
+            gx = gl[..., p:]
+            det = Hxx[..., 0, 0] * Hxx[..., 1, 1] - Hxx[..., 0, 1] * Hxx[..., 1, 0]
+            Inv = np.empty_like(Hxx)
+            Inv[..., 0, 0] = Hxx[..., 1, 1] / det
+            Inv[..., 1, 1] = Hxx[..., 0, 0] / det
+            Inv[..., 0, 1] = -Hxx[..., 0, 1] / det
+            Inv[..., 1, 0] = -Hxx[..., 1, 0] / det
+            HgxI = Hgx @ Inv
+            S = Hgg - (HgxI @ np.swapaxes(Hgx, -1, -2)).sum(1)
+            gtot = gg + gl[..., :p].sum(1)
+            rhs = -(gtot - (HgxI @ gx[..., None])[..., 0].sum(1))
         S = 0.5 * (S + np.swapaxes(S, 1, 2))
+        # a problem whose point sits exactly on a cone's or the ball's boundary (a finished candidate
+        # still in the batch: its barrier terms divide by 0) gets no step instead of poisoning the
+        # batch (numpy's eigh raised LinAlgError on its nan rows: seeded grasp 7 rotated, grasp 17 with
+        # its contacts permuted); the line search accepts interior points only, so an active problem is
+        # never there
+        bad = ~(np.isfinite(S).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1) & np.isfinite(HgxI).all(axis=(1, 2, 3))
+                & np.isfinite(gx).all(axis=(1, 2)))
+        if bad.any():
+            S[bad] = np.eye(p)
+            rhs[bad] = 0.0
+            HgxI[bad] = 0.0
+            Inv[bad] = 0.0
+            gx = np.where(bad[:, None, None], 0.0, gx)
+            Hgx = np.where(bad[:, None, None, None], 0.0, Hgx)
+            gtot = np.where(bad[:, None], 0.0, gtot)
         if self.joint:
             ev, V = np.linalg.eigh(S)
             shift = np.maximum(0.0, -ev[:, :1] + 1e-10 * np.abs(ev).max(1, keepdims=True))
@@ -981,7 +997,10 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
     the relaxed problem (at most the true one)."""
     phi = np.asarray(phi, dtype=float)
     phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
-    return _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm)
+    # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
+    # boundary: its Newton terms divide by 0, and its step is discarded (``dg[done] = 0``)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm)
 
 
 def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float = 1e-11, tau_factor: float = 30.0,

@@ -1237,7 +1237,7 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
 
 
 def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
-           sphere_samples: int = 300, n_local: int = 4, curved_kw: dict[str, Any] | None = None,
+           sphere_samples: int = 1000, n_local: int = 4, curved_kw: dict[str, Any] | None = None,
            certify: float | None = None, certify_budget: int = 50_000, check: bool = True) -> RhoSResult:
     note = ""
     if method == "direct":
@@ -1317,7 +1317,7 @@ def rho_s(
     max_iter: int = 200,
     marginal_tol: float = 1e-9,
     zero_rtol: float = 1e-12,
-    sphere_samples: int = 300,
+    sphere_samples: int = 1000,
     n_local: int = 4,
     certify: float | None = None,
     certify_budget: int = 50_000,
@@ -1374,8 +1374,11 @@ def rho_s(
         gap of the final convex solve, floored at ``2e-13 nu L``, ``L`` the grasp's size).
     seed, samples, random_starts, n_polish, max_iter, marginal_tol
         As :func:`zeta_star` (Algorithm 1: bisection, Brent).
-    sphere_samples, n_local : int, default 300, 4
-        ``"direct"``: size of the sample of rotation directions and number of local minima refined.
+    sphere_samples, n_local : int, default 1000, 4
+        ``"direct"``: size of the sample of rotation directions and number of local minima refined
+        (300 missed the basin of seeded grasp 59's minimum, 1.2292 returned for 1.1916: an answer too
+        high, found by the invariance audit of ``tests/test_invariance_contact_order.py``; 1000 costs
+        1.2-1.3x on the test grasps).
     certify : float, optional
         ``"direct"`` on planar faces: also bracket :math:`\rho^s` by a branch and bound over the
         rotation directions (:mod:`graspkit._rho_s_bound`) to this relative tolerance (e.g. 1e-2;

@@ -167,12 +167,10 @@ def test_zeta_star_grasp_7_at_rho_1_does_not_depend_on_the_contact_order():
         assert _zeta_seeded(7, 1.0, order) == pytest.approx(base, abs=1e-8), order
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError, reason=(
-    "zeta_star(seeded grasp 17 permuted (2, 3, 1, 0), 2.5) raises LinAlgError 'Eigenvalues did not "
-    "converge' (the 23 other orders give 0.0518007599582): robustness._structural_seed calls "
-    "_rho_s_structural.search(D, cap / D.L) with its default tau_min = 1e-12 (cap = 1.05 * 4 * rho = 10.5); "
-    "in refine -> Barrier.newton -> derivatives the ball term sb = targ^2 - |x|^2 is 0 "
-    "(ib = 1 / sb: division by zero), the NaN Hessian reaches np.linalg.eigh"))
+# zeta_star(seeded grasp 17 permuted (2, 3, 1, 0), 2.5) raised LinAlgError 'Eigenvalues did not converge'
+# (the 23 other orders gave 0.0518007599582): in the structural seed's search a finished candidate sat
+# on the ball's boundary (sb = targ^2 - |x|^2 = 0), its nan Newton system reached np.linalg.eigh for the
+# whole batch; such rows now get no step (_rho_s_structural._Batch.newton)
 def test_zeta_star_grasp_17_in_every_order_does_not_raise():
     assert _zeta_seeded(17, 2.5) == pytest.approx(0.0518007599582, abs=1e-9)
     assert _zeta_seeded(17, 2.5, (2, 3, 1, 0)) == pytest.approx(0.0518007599582, abs=1e-8)
@@ -213,12 +211,10 @@ def test_zeta_star_grasp_40_reaches_an_attained_value():
     assert _zeta_seeded(40, 1.0) >= att - 1e-9
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "rho_s(seeded grasp 59, upper=10) = 1.2291539034 (direct, default sphere_samples=300), but at "
-    "rho = 1.2 a motion and a placement within 1.2 attain min_i zeta_i = +8.46e-4 > 0 (not "
-    "force-closure), so rho^s < 1.2; sphere_samples=1000 or 3000 give 1.1916281598, and the grasp "
-    "rotated (Brent fallback after the refinement failed, 88 s) 1.1916319901: the structural search's "
-    "300-point world-frame sample misses the minimum's basin"))
+# rho_s(seeded grasp 59, upper=10) was 1.2291539034 with the former default sphere_samples=300 (the sample
+# missed the minimum's basin; the grasp rotated, via a Brent fallback, gave 1.1916319901), but at rho = 1.2
+# a motion and a placement within 1.2 attain min_i zeta_i = +8.46e-4 > 0 (not force-closure), so
+# rho^s < 1.2: an answer too high.  The default is 1000 now: 1.1916281598
 def test_rho_s_grasp_59_is_below_an_attained_consistent_radius():
     u = [-0.0923223556017398, 0.5888217442293813, 0.6857761108997721, 0.317185797230834,
          0.2260364530045047, -0.15092168116669347]
@@ -227,4 +223,4 @@ def test_rho_s_grasp_59_is_below_an_attained_consistent_radius():
          [5.179506850311167, 0.753082775234984, -9.552605422495642],
          [9.599839285668502, 8.01872891260025, -3.340099411976839]]
     assert _attained_check(59, u, x, 1.2) > 8e-4
-    assert _rho_s_seeded(59) <= 1.2
+    assert _rho_s_seeded(59) == pytest.approx(1.1916281598, abs=1e-7)

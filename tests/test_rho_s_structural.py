@@ -320,14 +320,10 @@ def test_rigid_motion_and_units_seeded(index):
         assert got == pytest.approx(s * base, rel=1e-7), (s, R.tolist(), p.tolist())
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError, reason=(
-    "rho_s raises LinAlgError 'Eigenvalues did not converge' on rotated copies of seeded grasps "
-    "(grasp 7 rotated: rho^s = 2.8958509649 unrotated and translated; grasp 23 rotated, scale 25.4: "
-    "0.7169723592 * 25.4 expected): in _rho_s_structural.search (grasp 7: the retry branch, best "
-    "candidate not converged -> solve_v at retry_tau -> refine) _Batch.derivatives divides by "
-    "s = a^2 - |y|^2 = 0 (inv = 1 / s: a contact exactly on its cone boundary, for a candidate at "
-    "tau = 1.3e-11 whose offsets |x_i| equal the ball radius to 8 digits; the inputs are finite) and "
-    "the NaN Hessian reaches np.linalg.eigh in _Batch.newton"))
+# rho_s raised LinAlgError 'Eigenvalues did not converge' on these rotated copies (grasp 7 rotated:
+# rho^s = 2.8958509649 unrotated; grasp 23 rotated, scale 25.4): in the search's retry branch a finished
+# candidate sat exactly on a cone's boundary (s = a^2 - |y|^2 = 0 in _Batch.derivatives) and its nan
+# Newton system reached np.linalg.eigh for the whole batch; such rows now get no step
 @pytest.mark.parametrize("index, R, p, s", [
     (7, [[-0.007128138028424935, 0.9983046474110461, 0.05776695080887663],
          [0.7559145390821468, 0.04319738863136599, -0.6532435956208499],
