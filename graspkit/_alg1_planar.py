@@ -24,7 +24,8 @@ the tangential movement vanishes, or the soft contacts' stationary point) when i
 Derivatives (:func:`margin_derivatives`): :math:`\nabla_u g_i = \nabla_u\zeta_i(u, x^*)` (envelope
 theorem) and :math:`\nabla^2_u g_i = \zeta_{uu} - \zeta_{uy}\zeta_{yy}^{-1}\zeta_{yu}` (implicit function
 theorem) in the chart ``y`` of the maximiser: the angle on the circle, ``x`` inside; a hard contact at
-its apex inside the disc has the closed form :math:`g_i = a_0 + (a_2 b_1 - a_1 b_2)/s`.  Points where
+its apex inside the disc has the closed form :math:`g_i = a_0 + (a_2 b_1 - a_1 b_2)/s`, a soft-linear one at
+its kink inside the disc :math:`g_i = a_0 + (a_2 b_1 - a_1 b_2)/s + (\mu_s/\mu)\|a\| - \mu_s|s|`.  Points where
 :math:`g_i` is not twice differentiable (a hard contact's apex on the circle, the kink of SFCl, a
 degenerate chart) are flagged.
 

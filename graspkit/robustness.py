@@ -794,7 +794,8 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     decreasing order of the closed-form bound :math:`\min_i \bar g_i \ge h`
     (:func:`graspkit._alg1_planar.margin_upper_bounds`), a chunk at a time, until the last chosen value
     exceeds the bound of every candidate left, which then comes after it in the order.  The choice is
-    that of screening all (on the wedge about 30 of 1,700 candidates are screened)."""
+    that of screening all (on the wedge the first chunk, 64 of the 1,700 candidates, decides; about 30
+    have a bound above the last choice)."""
     if P.curved and rho > 0.0:
         G, _ = _margins(P, U, rho, accurate=False)
         return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
@@ -817,11 +818,6 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float) -> RobustnessResult:
     tol = marginal_tol * P.scale
-    base = _sphere_sample(samples, np.random.default_rng(20050404))  # fixed: the deterministic sample
-    pool = [base]
-    if random_starts > 0:
-        pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
-    key = None
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
     for k, v in _SEED_CACHE.get(key, {}).items():
@@ -830,23 +826,23 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
         # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
         P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0).motion[None]
-    pool.append(P.seeds["nominal"])
-    if P.curved and rho > 0.0:
-        pool.append(_axis_seeds(P, rho))
-    elif rho > 0.0:
-        pool.append(_structural_seed(P, rho))
-    U = np.vstack(pool)
-    if key is not None:
-        _SEED_CACHE[key] = dict(P.seeds)
-        _SEED_CACHE.move_to_end(key)
-        while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
-            _SEED_CACHE.popitem(last=False)
+    # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update)
+    extra = None if rho == 0.0 else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
+    _SEED_CACHE[key] = dict(P.seeds)
+    _SEED_CACHE.move_to_end(key)
+    while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
+        _SEED_CACHE.popitem(last=False)
     if rho == 0.0:
         # the contacts at their nominal points: zeta*(0) is the force-closure quality that
         # graspkit.closure.force_closure computes with a certified bracket; its motion is the nominal seed
         u = P.seeds["nominal"][0]
         G, X = _margins(P, u[None], 0.0)
         return _result(P, rho, tol, u, float(G.min()), G[0], X[0], "force-closure")
+    pool = [_sphere_sample(samples, np.random.default_rng(20050404))]  # fixed: the deterministic sample
+    if random_starts > 0:
+        pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
+    pool += [P.seeds["nominal"], extra]
+    U = np.vstack(pool)
     chosen = _screen(P, U, rho, n_polish)
     best = None
     ends: list[np.ndarray] = []
