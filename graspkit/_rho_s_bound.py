@@ -797,7 +797,7 @@ class BoundResult:
 def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves: int = 200_000, batch: int = 64,
             seeds: np.ndarray | None = None, relaxation: str = "shared", max_level: int = 30,
             early_stop: bool = False, use_warm: bool = True, tighten_rounds: int = 4, axis_points: bool = True,
-            apex_tol: float = 1e-3, axis_ztol: float = 1e-12) -> BoundResult:
+            apex_tol: float = 1e-3, axis_ztol: float = 1e-12, stop_when_attained: bool = False) -> BoundResult:
     """A certified bracket of min over unit ``phi`` of v(phi) below the scaled cap ``cap`` (module docstring).
 
     ``seeds`` (K, 3): extra directions whose ``v`` starts the upper bound (e.g. the structural search's
@@ -807,7 +807,11 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     ``(1 - rtol) U`` (it must be split anyway; faster, but such caps keep their parent's bound and give no
     axis points -- off by default, it left grasp 17 open); ``use_warm``: start the cap bound from the
     point of v(c); ``axis_points``, ``apex_tol``, ``axis_ztol``: the degenerate upper bounds;
-    ``tighten_rounds``: re-solves of the lowest open caps when the budget runs out."""
+    ``tighten_rounds``: re-solves of the lowest open caps when the budget runs out;
+    ``stop_when_attained``: stop at the first attained value below the cap (``converged`` is then
+    False): the question is only whether ``v < cap`` somewhere (a consistent motion within the radius
+    ``cap``, see :func:`graspkit.robustness.zeta_star`'s ``certify``), and every cap pruned (``lower >=
+    cap``) answers no."""
     tris = icosahedron()
     c, al = triangle_caps(tris)
     lb = np.full(len(c), -np.inf)
@@ -907,6 +911,8 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
     while True:
         # caps pruned earlier against a larger U stay pruned (their bound is >= that threshold >= now)
         lower = min(float(lb.min()) if len(lb) else np.inf, floor)
+        if stop_when_attained and np.isfinite(U):
+            break
         if np.isfinite(U) and U - lower <= rtol * U:
             converged = True
             break
@@ -932,7 +938,7 @@ def certify(D: st.StructuralData, cap: float, *, rtol: float = 1e-3, max_solves:
         nt, nc, na, nl, nd = evaluate(kids, kc, ka, klb, kdep)
         tris, c, al = np.concatenate([tris, nt]), np.concatenate([c, nc]), np.concatenate([al, na])
         lb, depth = np.concatenate([lb, nl]), np.concatenate([depth, nd])
-    if not converged and len(lb):
+    if not converged and len(lb) and not (stop_when_attained and np.isfinite(U)):
         # the budget ran out: the smallest bounds may be inherited or from solves stopped early (they
         # were to be split); solve the relaxations of the lowest caps to their gap for an honest bracket
         for _ in range(tighten_rounds):

@@ -110,6 +110,11 @@ seeded random planar grasps of mixed models a run 4 times denser finds, in a few
 the optimum is not smooth (a hard or soft-linear contact at the apex of its cone on its region's
 boundary), the SQP does not converge and the alternating ascent converges slowly.
 
+Its *verdict* can be proven on planar faces: ``zeta_star(..., certify=rtol)`` proves force closure by a
+certified lower bound :math:`\rho^s \ge \rho` (branch and bound over rotation directions) and the
+opposite verdict by the attained point, and corrects the answer when the branch and bound meets a
+consistent motion that the search missed (:mod:`graspkit._alg1_certificate`).
+
 References
 ----------
 Y. Zheng and W.-H. Qian, "Coping with the grasping uncertainties in force-closure analysis", IJRR
@@ -127,6 +132,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from . import _alg1_certificate
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
 from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
@@ -680,6 +686,19 @@ class RobustnessResult:
         by the alternating ascent, where the SQP did not converge), ``"sample+alternating-ascent"``
         (curved regions), ``"force-closure"`` (``rho = 0``: the fixed-contact optimum of
         :func:`graspkit.closure.force_closure`, certified there); see the module docstring.
+        ``"+certify"`` is appended when the branch and bound of ``certify`` found a consistent motion
+        that Algorithm 1 had missed (the answer is then that motion's, polished).
+    verdict_certified : bool or None
+        With ``certify``: whether the verdict is proven (``None`` without ``certify``).  *Not
+        force-closure* (or marginal) is proven by the attained point itself (re-evaluated);
+        *force-closure* by the nominal grasp's certified bracket and a certified lower bound
+        ``rho_s_lower >= rho`` of :math:`\rho^s` (no consistent motion needs less than that radius);
+        ``False`` when the branch and bound's budget ran out first.
+    rho_s_lower : float
+        With ``certify`` on a force-closure verdict: the certified lower bound of :math:`\rho^s`
+        reached (``nan`` otherwise).
+    certificate : str
+        With ``certify``: how the verdict was proven, or why not.
     """
 
     zeta_star: float
@@ -696,6 +715,9 @@ class RobustnessResult:
     tolerance: float
     method: str = "sample+alternating-ascent"
     worst_normals: np.ndarray | None = None
+    verdict_certified: bool | None = None
+    rho_s_lower: float = math.nan
+    certificate: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -713,6 +735,9 @@ class RobustnessResult:
             "rho_U": float(self.rho_U) if math.isfinite(self.rho_U) else None,
             "tolerance": float(self.tolerance),
             "method": self.method,
+            "verdict_certified": self.verdict_certified,
+            "rho_s_lower": float(self.rho_s_lower) if math.isfinite(self.rho_s_lower) else None,
+            "certificate": self.certificate,
         }
 
 
@@ -925,6 +950,8 @@ def zeta_star(
     n_polish: int = 4,
     max_iter: int = 200,
     marginal_tol: float = 1e-9,
+    certify: float | None = None,
+    certify_budget: int = 50_000,
 ) -> RobustnessResult:
     r"""Algorithm 1: :math:`\zeta^*(\rho, \kappa)` of eq. (40), the verdict, ``u*`` and the worst contacts.
 
@@ -952,6 +979,14 @@ def zeta_star(
         Iterations of each ascent.
     marginal_tol : float, default 1e-9
         Relative tolerance (times the largest contact normal wrench) of the verdict.
+    certify : float, optional
+        Planar faces: prove the verdict (see :func:`graspkit._alg1_certificate.certified` and
+        ``RobustnessResult.verdict_certified``);
+        the value is the relative resolution of the branch and bound over rotation directions
+        (:func:`graspkit._rho_s_bound.certify`, e.g. ``1e-3``).  Milliseconds to seconds: the cost grows
+        as ``rho`` approaches :math:`\rho^s` from below.
+    certify_budget : int, default 50000
+        At most this many convex solves of the branch and bound.
 
     Returns
     -------
@@ -960,6 +995,9 @@ def zeta_star(
     grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
     rho = _check_rho(rho, rho_upper(regs))
+    if certify is not None:
+        certify = _alg1_certificate.check_certify(certify, regs, "a certified verdict")
+        certify_budget = int(check_positive(certify_budget, "certify_budget"))
     P = _problem(grasp, regs, kappa, rho)
     kw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
               marginal_tol=marginal_tol)
@@ -974,6 +1012,8 @@ def zeta_star(
         again = _zeta(P, rho, **kw)
         if again.zeta_star > res.zeta_star:
             res = again
+    if certify is not None:
+        res = _alg1_certificate.certified(P, rho, res, certify, certify_budget)
     return dataclasses.replace(res, kappa=kappa)
 
 

@@ -97,7 +97,7 @@ def test_cli(capsys):
     assert main(["robustness", str(EXAMPLES / "wedge.yaml"), "--rho-s", "--certify", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["certified"] and doc["lower_bound"] <= 2.5 <= doc["rho_s"] + 1e-8
-    for argv in (["--rho", "1", "--certify"], ["--rho-s", "--certify", "2"], ["--rho-s", "--method", "brent", "--certify"]):
+    for argv in (["--curve", "--certify"], ["--rho-s", "--certify", "2"], ["--rho-s", "--method", "brent", "--certify"]):
         assert main(["robustness", str(EXAMPLES / "wedge.yaml"), *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("graspkit: error: certify")

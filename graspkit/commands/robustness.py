@@ -1,6 +1,7 @@
 """``graspkit robustness FILE``: force closure under friction and position uncertainty (paper 003).
 
-* ``--rho R [--kappa K]``: Algorithm 1, zeta*(rho, kappa), verdict, motion u*, worst contacts;
+* ``--rho R [--kappa K] [--certify]``: Algorithm 1, zeta*(rho, kappa), verdict, motion u*, worst contacts
+  (``--certify``, planar faces: the verdict proven, see :mod:`graspkit._alg1_certificate`);
 * ``--rho-s [--kappa K] [--method direct|bisection|brent]``: Algorithm 2, rho^s (and the bisection table;
   ``direct`` is the structural method on planar faces, with the consistent motion and contacts at rho^s);
 * ``--curve [--kappa-max K] [--points N]``: Algorithm 3, the rho^s-kappa curve and its kappa -> inf
@@ -28,8 +29,9 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=("direct", "bisection", "brent"), default="direct",
                    help="Algorithm 2 method (default direct; brent: root finding on zeta*, also the fallback on curved surfaces)")
     p.add_argument("--certify", type=float, nargs="?", const=1e-2, default=None, metavar="RTOL",
-                   help="with --rho-s on planar faces: a certified bracket of rho^s to this relative tolerance "
-                        "(default 1e-2; branch and bound, seconds)")
+                   help="planar faces: with --rho-s a certified bracket of rho^s to this relative tolerance "
+                        "(default 1e-2; branch and bound, seconds); with --rho a proven verdict (the branch and "
+                        "bound at this resolution)")
     p.add_argument("--upper", type=float, default=None, metavar="R", help="upper end of the rho^s search (default rho_U)")
     p.add_argument("--kappa-max", type=float, default=20.0, metavar="K", help="largest kappa of the curve (default 20)")
     p.add_argument("--points", type=int, default=40, metavar="N", help="points of the curve (default 40)")
@@ -48,10 +50,10 @@ def _run(args: argparse.Namespace) -> int:
     regs = contact_regions(gf)
     rU = rho_upper(regs)
     doc: dict[str, Any] = {"source": gf.source, "units": gf.units, "rho_U": rU}
-    if args.certify is not None and not args.rho_s:
-        raise SpecError(f"certify: only with --rho-s, got --certify {args.certify:g}")
+    if args.certify is not None and args.curve:
+        raise SpecError(f"certify: only with --rho or --rho-s, got --curve --certify {args.certify:g}")
     if args.rho is not None:
-        res = rb.zeta_star(gf, args.rho, args.kappa, seed=args.seed)
+        res = rb.zeta_star(gf, args.rho, args.kappa, seed=args.seed, certify=args.certify)
         doc.update(res.to_dict())
         verdict = "marginal (not force-closure)" if res.marginal else ("force-closure" if res.force_closure else "not force-closure")
         lines = [
@@ -61,6 +63,8 @@ def _run(args: argparse.Namespace) -> int:
             f"  binding contacts: {list(res.binding)}",
         ]
         lines += [f"  r{i + 1}* = [" + ", ".join(f"{v:.4f}" for v in r) + "]" for i, r in enumerate(res.worst_contacts)]
+        if args.certify is not None:
+            lines.append(f"  verdict {'proven' if res.verdict_certified else 'NOT proven'}: {res.certificate}")
         if args.plot:
             from ..plotting.robustness import plot_regions
 
