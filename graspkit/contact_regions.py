@@ -62,11 +62,13 @@ class PlanarRegion:
         Columns ``(n, o, t)`` of the contact (constant on the face); region points are
         ``center + x[0] * o + x[1] * t``.
     rho_U : float
-        Distance from ``center`` to the face boundary (``inf`` for an unbounded plane).
+        Distance from ``center`` to the face boundary (``inf`` for an unbounded plane; on a triangle
+        mesh the boundary of the planar face the contact's triangle lies in, coplanar neighbours
+        merged: :attr:`graspkit.geometry.mesh.TriangleMesh.flat_faces`).
     face : int or None
-        Face index on the polyhedron, None for an unbounded plane.
+        Face index on the polyhedron (the triangle on a mesh), None for an unbounded plane.
     polygon : ndarray (k, 3) or None
-        The face's vertices (for plots).
+        The face's vertices (for plots; the triangle on a mesh).
     """
 
     center: np.ndarray
@@ -199,10 +201,11 @@ def contact_regions(source: Any) -> tuple[PlanarRegion | SurfaceRegion, ...]:
         if obj is None or loc is None:
             out.append(PlanarRegion(con.position.copy(), con.frame(), math.inf))
         elif loc.kind == "face":
-            poly = obj.face_polygons[loc.index]
-            k = len(poly)
-            rU = min(_segment_distance(con.position, poly[j], poly[(j + 1) % k]) for j in range(k))
-            out.append(PlanarRegion(con.position.copy(), con.frame(), rU, loc.index, np.array(poly)))
+            # the face's boundary: a polygon's edges; on a mesh, the boundary of the planar face the
+            # triangle lies in (coplanar neighbours merged, TriangleMesh.flat_faces)
+            segs = obj.face_boundary(loc.index)
+            rU = min(_segment_distance(con.position, a, b) for a, b in segs)
+            out.append(PlanarRegion(con.position.copy(), con.frame(), rU, loc.index, np.array(obj.face_polygons[loc.index])))
         elif loc.kind == "surface":
             surf = obj[loc.index]
             p0 = np.array(loc.params, dtype=float)

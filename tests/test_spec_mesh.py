@@ -282,19 +282,24 @@ def test_bad_mesh_in_a_real_process_has_no_traceback(tmp_path):
     assert proc.stderr.count("\n") == 1 and "off the mesh surface by 0.5 " in proc.stderr
 
 
-def test_robustness_on_the_mesh_equals_the_polyhedron_within_a_triangle(tmp_path, capsys):
-    # contact regions on a mesh are its triangles (coplanar neighbours not merged): the same zeta* as
-    # the box written as a polyhedron while the radius stays inside the triangles, a smaller rho_U
+@pytest.mark.parametrize("rho", ["0.01", "0.25"])
+def test_robustness_on_the_mesh_equals_the_polyhedron(tmp_path, capsys, rho):
+    # contact regions on a mesh extend over the planar face of their triangle (the two triangles of a
+    # box side merged, TriangleMesh.flat_faces): the same rho_U and zeta* as the box written as a
+    # polyhedron, also at rho = 0.25, beyond the triangles' own edges (a side's diagonal is 0.139
+    # from the first two contacts and 0.093 from the third, the old rho_U)
     gf = load_grasp_file(EXAMPLES / "mesh_box.yaml")
     d = gf.to_dict()
     d["object"] = box_polyhedron()
     (tmp_path / "poly.json").write_text(json.dumps(d), encoding="utf-8")
     docs = []
     for f in (EXAMPLES / "mesh_box.yaml", tmp_path / "poly.json"):
-        code, out, _ = run_main(capsys, "robustness", f, "--rho", "0.01", "--json")
+        code, out, _ = run_main(capsys, "robustness", f, "--rho", rho, "--json")
         assert code == 0
         docs.append(json.loads(out))
     mesh_doc, poly_doc = docs
-    assert mesh_doc["force_closure"] is poly_doc["force_closure"] is True
+    assert mesh_doc["force_closure"] is poly_doc["force_closure"]
     assert mesh_doc["zeta_star"] == pytest.approx(poly_doc["zeta_star"], abs=1e-9)
-    assert 0.01 < mesh_doc["rho_U"] < poly_doc["rho_U"]
+    # the third contact (0, -0.6, 0.1) on the side z in [-0.4, 0.4]: 0.3 from its edge z = 0.4 (float32)
+    assert mesh_doc["rho_U"] == pytest.approx(poly_doc["rho_U"], abs=1e-12)
+    assert mesh_doc["rho_U"] == pytest.approx(0.3, abs=1e-7)

@@ -22,6 +22,7 @@ T. Moller and B. Trumbore, "Fast, minimum storage ray-triangle intersection", JG
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,12 @@ import numpy as np
 from .._checks import check_finite_array, check_positive
 from ..errors import DegenerateGeometryError, MissingExtraError, SpecError
 
-__all__ = ["TriangleMesh", "load_mesh", "SnapResult", "sample_contacts", "sample_antipodal"]
+__all__ = ["TriangleMesh", "load_mesh", "SnapResult", "sample_contacts", "sample_antipodal", "FLAT_ANGLE"]
+
+#: Triangles sharing an edge belong to one planar face of the mesh when their normals are within this
+#: angle (radians) of the normal of the face's first triangle (float32 STL coordinates of a unit-sized
+#: mesh give normals accurate to ~1e-7; the facets of a tessellated curved surface differ by far more).
+FLAT_ANGLE = 1e-6
 
 
 def _trimesh():
@@ -138,11 +144,63 @@ class TriangleMesh:
 
     @property
     def face_polygons(self) -> list[np.ndarray]:
-        """Each face's corners, a list of F arrays of shape (3, 3) (the interface of
-        :attr:`graspkit.geometry.Polyhedron.face_polygons`).  Every triangle is its own planar face:
-        coplanar neighbours are not merged, so a contact region on a mesh ends at its triangle's
-        edges (a conservative ``rho_U`` in :mod:`graspkit.contact_regions`)."""
+        """Each triangle's corners, a list of F arrays of shape (3, 3) (the interface of
+        :attr:`graspkit.geometry.Polyhedron.face_polygons`, for plots; the planar face a triangle lies
+        in is :attr:`flat_faces`, its boundary :meth:`face_boundary`)."""
         return list(self.triangles)
+
+    @cached_property
+    def flat_faces(self) -> np.ndarray:
+        """The planar face of each triangle, labels ``0..K-1`` of shape (F,) (in order of first triangle).
+
+        A face grows from its first triangle through shared edges (an edge of exactly two triangles,
+        sharing vertex indices) to every triangle whose normal is within :data:`FLAT_ANGLE` of the
+        first one's: the two triangles of a box side are one face; the facets of a tessellated
+        cylinder stay apart, and so do coplanar triangles that touch only at a vertex or are joined
+        only through other faces.  A mesh of unshared vertices (a triangle soup) has one face per
+        triangle."""
+        F = self.faces
+        nF = len(F)
+        edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+        owner = np.tile(np.arange(nF), 3)
+        _, inv, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+        inv = inv.ravel()
+        pairs = counts[inv] == 2
+        order = np.argsort(inv[pairs], kind="stable")
+        two = owner[pairs][order].reshape(-1, 2)  # the two triangles of each manifold edge
+        nbrs: list[list[int]] = [[] for _ in range(nF)]
+        for a, b in two:
+            nbrs[a].append(int(b))
+            nbrs[b].append(int(a))
+        cos_tol = float(np.cos(FLAT_ANGLE))
+        label = np.full(nF, -1, dtype=np.int64)
+        k = 0
+        for f0 in range(nF):
+            if label[f0] >= 0:
+                continue
+            label[f0] = k
+            n0 = self.normals[f0]
+            stack = [f0]
+            while stack:
+                f = stack.pop()
+                for g in nbrs[f]:
+                    if label[g] < 0 and float(self.normals[g] @ n0) >= cos_tol:
+                        label[g] = k
+                        stack.append(g)
+            k += 1
+        label.setflags(write=False)
+        return label
+
+    def face_boundary(self, index: int) -> np.ndarray:
+        """The boundary of the planar face of triangle ``index`` (:attr:`flat_faces`): its edges used
+        by one of its triangles only, as segments of shape (k, 2, 3).  A contact region about a point
+        of the face stays in the face up to the distance to these segments (``rho_U`` in
+        :mod:`graspkit.contact_regions`)."""
+        tri = np.flatnonzero(self.flat_faces == self.flat_faces[int(index)])
+        F = self.faces[tri]
+        edges = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+        uniq, counts = np.unique(edges, axis=0, return_counts=True)
+        return self.vertices[uniq[counts == 1]]
 
     @property
     def volume(self) -> float:

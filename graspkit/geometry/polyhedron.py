@@ -290,6 +290,12 @@ class Polyhedron:
         """The vertices of each face in order, a list of F arrays of shape (k_f, 3)."""
         return [self.vertices[list(face)] for face in self.faces]
 
+    def face_boundary(self, index: int) -> np.ndarray:
+        """The edges of face ``index`` as segments, shape (k, 2, 3) (the interface of
+        :meth:`graspkit.geometry.mesh.TriangleMesh.face_boundary`)."""
+        poly = self.vertices[list(self.faces[int(index)])]
+        return np.stack([poly, np.roll(poly, -1, axis=0)], axis=1)
+
     @cached_property
     def face_areas(self) -> np.ndarray:
         """Face areas, shape (F,)."""
