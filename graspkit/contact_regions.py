@@ -9,6 +9,9 @@ A contact planned at :math:`r_{0i}` may land anywhere on the object surface with
   normal and the frame are constant on it.
 * :class:`SurfaceRegion` -- the contact lies on a primitive surface (cylinder, torus section, plane
   patch of :mod:`graspkit.geometry.surfaces`), with surface parameters; the normal varies on it.
+* :class:`EdgeRegion` -- a planar grasp: the contact lies on a straight edge of a polygon (or on the
+  unbounded line through it); the region is the segment of half-length :math:`\rho` along the edge,
+  and :math:`\rho^U_i` is the distance to the nearer vertex (see :mod:`graspkit._robust_polygon`).
 
 The bound :math:`\rho^U` (edge policy)
 ---------------------------------------
@@ -40,7 +43,7 @@ import numpy as np
 from .errors import SpecError
 from .grasp import Grasp
 
-__all__ = ["PlanarRegion", "SurfaceRegion", "contact_regions", "rho_upper", "region_outline"]
+__all__ = ["PlanarRegion", "SurfaceRegion", "EdgeRegion", "contact_regions", "rho_upper", "region_outline"]
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
@@ -118,6 +121,58 @@ class SurfaceRegion:
                 "rho_U": float(self.rho_U), "surface": self.index}
 
 
+@dataclass(frozen=True, eq=False)
+class EdgeRegion:
+    """A contact region on a straight edge of a polygon (planar grasps): the points
+    ``center + s * tangent`` with ``|s| <= rho``.
+
+    Attributes
+    ----------
+    center : ndarray (2,)
+        Nominal contact point.
+    normal : ndarray (2,)
+        Inward normal (constant on the edge).
+    tangent : ndarray (2,)
+        Unit direction of the edge (from its start vertex to its end; the contact's frame tangent on an
+        unbounded line).
+    rho_U : float
+        Distance from ``center`` to the nearer end of the edge (its vertices are not regular points),
+        ``inf`` on an unbounded line.
+    edge : int or None
+        Edge index (0-based) on the polygon, None for an unbounded line.
+    """
+
+    center: np.ndarray
+    normal: np.ndarray
+    tangent: np.ndarray
+    rho_U: float
+    edge: int | None = None
+
+    kind = "edge"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": "edge", "center": self.center.tolist(), "normal": self.normal.tolist(),
+                "tangent": self.tangent.tolist(), "rho_U": float(self.rho_U), "edge": self.edge}
+
+
+def _edge_regions(grasp: Grasp, obj: Any, locs: Any) -> tuple[EdgeRegion, ...]:
+    """The regions of a planar grasp: on its polygon's edges, or on the unbounded lines of its contacts."""
+    out = []
+    for i, con in enumerate(grasp.contacts):
+        loc = locs[i] if i < len(locs) else None
+        if obj is None or loc is None:
+            out.append(EdgeRegion(con.position.copy(), con.normal.copy(), con.frame()[:, 1].copy(), math.inf))
+            continue
+        if loc.kind != "edge":  # pragma: no cover - a planar grasp file's object is a polygon
+            raise SpecError(f"contacts[{i}]: a planar grasp needs its contacts on polygon edges, got a {loc.kind}")
+        V = np.asarray(obj.vertices, dtype=float)
+        a, b = V[loc.index], V[(loc.index + 1) % len(V)]
+        t = (b - a) / np.linalg.norm(b - a)
+        rU = min(float(np.linalg.norm(con.position - a)), float(np.linalg.norm(con.position - b)))
+        out.append(EdgeRegion(con.position.copy(), con.normal.copy(), t, rU, int(loc.index)))
+    return tuple(out)
+
+
 def _surface_rho_U(surface: Any, p0: np.ndarray, samples: int = 2000) -> float:
     """Distance from ``surface.point(p0)`` to the curves where a non-periodic parameter (or an angle
     range narrower than 2 pi) ends; sampled densely, then refined by a local 1-D search."""
@@ -170,7 +225,7 @@ def _is_angle(surface: Any, k: int) -> bool:
     return False
 
 
-def contact_regions(source: Any) -> tuple[PlanarRegion | SurfaceRegion, ...]:
+def contact_regions(source: Any) -> tuple[PlanarRegion | SurfaceRegion | EdgeRegion, ...]:
     """The contact regions of a grasp file (or of a bare grasp).
 
     Parameters
@@ -183,7 +238,8 @@ def contact_regions(source: Any) -> tuple[PlanarRegion | SurfaceRegion, ...]:
 
     Returns
     -------
-    tuple of PlanarRegion or SurfaceRegion, one per contact.
+    tuple of PlanarRegion or SurfaceRegion, one per contact; for a planar grasp (a polygon, or 2-D
+    contacts without an object) a tuple of EdgeRegion.
     """
     from .spec import GraspFile
 
@@ -193,8 +249,8 @@ def contact_regions(source: Any) -> tuple[PlanarRegion | SurfaceRegion, ...]:
         grasp, obj, locs = source.require_grasp("robustness"), source.object, source.locations
     else:
         raise SpecError(f"source: must be a GraspFile or a Grasp, got {type(source).__name__}")
-    if grasp.dim != 3:
-        raise SpecError("contacts: robustness analysis needs spatial contacts, got planar ones")
+    if grasp.dim == 2:
+        return _edge_regions(grasp, obj, locs)
     out: list[PlanarRegion | SurfaceRegion] = []
     for i, con in enumerate(grasp.contacts):
         loc = locs[i] if i < len(locs) else None

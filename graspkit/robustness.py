@@ -18,6 +18,12 @@ region :math:`R_i = S\cap \bar B(r_{0i}, \rho)` (eq. 11, :mod:`graspkit.contact_
 * :func:`rho_s_curve` -- Algorithm 3: :math:`\rho^s` over a grid of :math:`\kappa`, and the limit
   :math:`\kappa\to\infty` computed directly on the frictionless grasp (form closure, Remark 4).
 
+Planar grasps (2-D contacts on the edges of a polygon, or on lines) are answered exactly by
+:mod:`graspkit._robust_polygon`: sliding a contact along a straight edge only adds a pure torque, so
+:math:`\zeta^*` is the better of two fixed-contact optima (every finger at the end of its segment in one
+rotational sense) and :math:`\rho^s` the pure torques the unit-normal-force wrench polytope reaches;
+``motion`` is then ``[eps_x, eps_y, omega]`` and positions are 2-D.
+
 Method (Algorithm 1)
 --------------------
 For a fixed motion ``u`` the contacts decouple:
@@ -134,6 +140,7 @@ import numpy as np
 
 from . import _alg1_certificate
 from . import _alg1_planar as _faces
+from . import _robust_polygon
 from ._barrier import maximize_on_sphere
 from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
 from ._checks import check_positive
@@ -664,7 +671,7 @@ class RobustnessResult:
     marginal : bool
         ``|zeta_star| <= tolerance`` (on the boundary within rounding; not called force-closure).
     motion : ndarray (6,)
-        The unit motion ``u* = [epsilon; phi]``.
+        The unit motion ``u* = [epsilon; phi]`` (``(3,)``, ``[eps_x, eps_y, omega]``, for a planar grasp).
     worst_contacts : ndarray (m, 3)
         The worst-case positions :math:`r_i^*` (each contact's maximiser of :math:`\zeta_i(u^*, r)`).
     offsets : ndarray (m, 2)
@@ -995,6 +1002,10 @@ def zeta_star(
     grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
     rho = _check_rho(rho, rho_upper(regs))
+    if grasp.dim == 2:  # a planar grasp on polygon edges: exact, the verdict proven (graspkit._robust_polygon)
+        if certify is not None:
+            check_positive(certify, "certify")
+        return _robust_polygon.zeta_star_polygon(grasp, regs, rho, kappa, marginal_tol)
     if certify is not None:
         certify = _alg1_certificate.check_certify(certify, regs, "a certified verdict")
         certify_budget = int(check_positive(certify_budget, "certify_budget"))
@@ -1442,6 +1453,14 @@ def rho_s(
     """
     grasp, regs = _resolve(source, regions)
     kappa = _check_kappa(kappa)
+    if grasp.dim == 2:  # a planar grasp on polygon edges: exact (graspkit._robust_polygon)
+        if method != "direct":
+            raise SpecError(f"method: a planar grasp has an exact rho^s (method='direct'), got method={method!r}")
+        if certify is not None:
+            check_positive(certify, "certify")
+        rU = rho_upper(regs)
+        up = None if upper is None else _check_rho(check_positive(upper, "upper"), rU)
+        return _robust_polygon.rho_s_polygon(grasp, regs, kappa, up, marginal_tol)
     if method not in ("direct", "bisection", "brent"):
         raise SpecError(f"method: must be 'direct', 'bisection' or 'brent', got {method!r}")
     rU = rho_upper(regs)

@@ -18,6 +18,8 @@ echo "== graspkit robustness examples/wedge.yaml --rho 4    (paper 003, Algorith
 .venv/bin/graspkit robustness examples/wedge.yaml --rho 4
 echo "== graspkit robustness examples/wedge.yaml --rho-s --upper 4 --certify    (paper 003, Algorithm 2, structural direct method, certified bracket)"
 .venv/bin/graspkit robustness examples/wedge.yaml --rho-s --upper 4 --certify
+echo "== graspkit robustness examples/quadrilateral.yaml --rho-s    (paper 003's Algorithm 2 for a planar grasp on polygon edges: exact)"
+.venv/bin/graspkit robustness examples/quadrilateral.yaml --rho-s
 echo "== graspkit robustness examples/pipe.yaml --rho 3    (paper 003 Example 2, curved contact regions)"
 .venv/bin/graspkit robustness examples/pipe.yaml --rho 3
 echo "== graspkit robustness examples/pipe.yaml --rho-s    (paper 003 Example 2, Algorithm 2, direct method on curved regions)"

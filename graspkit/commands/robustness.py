@@ -75,6 +75,8 @@ def _run(args: argparse.Namespace) -> int:
         curved = any(getattr(r, "kind", "") == "surface" for r in regs)
         if res.method != "direct":
             how = f"{res.evaluations} runs of Algorithm 1"
+        elif any(getattr(r, "kind", "") == "edge" for r in regs):
+            how = "exact: the pure torques the wrench polytope reaches"
         elif curved:
             how = f"{res.solves} local solves" + (f", contacts at rest {[i + 1 for i in res.rest]}" if res.rest else "")
         else:
@@ -95,7 +97,8 @@ def _run(args: argparse.Namespace) -> int:
 
             from ..plotting.robustness import plot_zeta_rho
 
-            curve = rb.zeta_rho_curve(gf, np.linspace(0.0, res.upper, 17), args.kappa, seed=args.seed)
+            hi = res.upper if np.isfinite(res.upper) else 2.0 * max(res.rho_s, 1e-3)  # a planar grasp on lines
+            curve = rb.zeta_rho_curve(gf, np.linspace(0.0, hi, 17), args.kappa, seed=args.seed)
             plot_zeta_rho(curve, res).savefig(args.plot)
     else:
         if args.points < 1:

@@ -3,7 +3,8 @@
 * :func:`plot_zeta_rho` -- the zeta*-rho curve with the points of a bisection run (Figs. 8, 12);
 * :func:`plot_rho_kappa` -- the rho^s-kappa curve and its kappa -> infinity limit (Figs. 10, 13);
 * :func:`plot_regions` -- a 3-D view of the object, the nominal contacts, their regions and the
-  worst-case contacts of a :class:`~graspkit.robustness.RobustnessResult`.
+  worst-case contacts of a :class:`~graspkit.robustness.RobustnessResult` (a planar view for a
+  planar grasp on polygon edges).
 """
 
 from __future__ import annotations
@@ -55,9 +56,12 @@ def plot_rho_kappa(curve: Any, ax: Any = None) -> Any:
 
 def plot_regions(result: Any, regions: Sequence[Any], obj: Any = None, ax: Any = None) -> Any:
     """3-D view: the object's faces (a Polyhedron, optional), the nominal contacts, the region
-    boundaries at ``result.rho`` and the worst-case contacts ``result.worst_contacts``."""
+    boundaries at ``result.rho`` and the worst-case contacts ``result.worst_contacts``.  For a planar
+    grasp (regions on polygon edges) the same in the plane: the polygon, the segments, the contacts."""
     from ..contact_regions import region_outline
 
+    if regions and getattr(regions[0], "kind", "") == "edge":
+        return _plot_edge_regions(result, regions, obj, ax)
     plt = pyplot()
     fig = ax.figure if ax is not None else plt.figure(figsize=(6, 5))
     ax = ax if ax is not None else fig.add_subplot(111, projection="3d")
@@ -83,4 +87,34 @@ def plot_regions(result: Any, regions: Sequence[Any], obj: Any = None, ax: Any =
     ax.set_zlabel("z")
     ax.set_title(rf"$\rho$ = {result.rho:g}, $\kappa$ = {result.kappa:g}, $\zeta^*$ = {result.zeta_star:.4g}")
     ax.legend(loc="upper left", fontsize=7)
+    return fig
+
+
+def _plot_edge_regions(result: Any, regions: Sequence[Any], obj: Any = None, ax: Any = None) -> Any:
+    """:func:`plot_regions` for a planar grasp: the polygon (optional), each contact's segment
+    ``center +- rho * tangent`` on its edge, the nominal and the worst-case contacts."""
+    plt = pyplot()
+    fig = ax.figure if ax is not None else plt.figure(figsize=(5.5, 5))
+    ax = ax if ax is not None else fig.add_subplot(111)
+    if obj is not None and hasattr(obj, "vertices"):
+        v = np.asarray(obj.vertices, dtype=float)
+        ring = np.vstack([v, v[:1]])
+        ax.fill(ring[:, 0], ring[:, 1], color="C0", alpha=0.12)
+        ax.plot(ring[:, 0], ring[:, 1], color="0.4", lw=0.8)
+    centers = np.array([r.center for r in regions])
+    for i, reg in enumerate(regions):
+        seg = np.array([reg.center - result.rho * reg.tangent, reg.center + result.rho * reg.tangent])
+        ax.plot(seg[:, 0], seg[:, 1], color="C2", lw=3, alpha=0.8, label="regions" if i == 0 else None)
+    ax.scatter(*centers.T, color="k", s=14, zorder=3, label="nominal contacts")
+    w = np.asarray(result.worst_contacts)
+    ax.scatter(*w.T, color="C3", marker="x", s=40, zorder=4, label="worst-case contacts")
+    b = list(result.binding)
+    if b:
+        ax.scatter(*w[b].T, facecolors="none", edgecolors="C3", s=90, zorder=4, label="binding")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(rf"$\rho$ = {result.rho:g}, $\kappa$ = {result.kappa:g}, $\zeta^*$ = {result.zeta_star:.4g}")
+    ax.legend(loc="best", fontsize=7)
+    fig.tight_layout()
     return fig
