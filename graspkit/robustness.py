@@ -1469,15 +1469,9 @@ def rho_s(
         raise SpecError("upper: the regions are unbounded (rho_U = inf); give a finite upper end")
     tr = (1e-4 if method == "bisection" else 1e-9 * up) if tol_rho is None else check_positive(tol_rho, "tol_rho")
     if certify is not None:
-        certify = check_positive(certify, "certify")
-        if certify >= 1.0:
-            raise SpecError(f"certify: a relative tolerance must be < 1, got {certify!r}")
         if method != "direct":
             raise SpecError(f"certify: needs method='direct', got method={method!r}")
-        curved = [i for i, r in enumerate(regs) if not isinstance(r, PlanarRegion)]
-        if curved:
-            raise SpecError(f"certify: a certified bracket needs every region on a planar face; contacts[{curved[0]}] "
-                            "is on a curved surface")
+        certify = _alg1_certificate.check_certify(certify, regs, "a certified bracket")
         certify_budget = int(check_positive(certify_budget, "certify_budget"))
     P = _problem(grasp, regs, kappa)
     zkw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
