@@ -62,7 +62,9 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from ._wrench_sets import wrench_terms
 from .closure import force_closure
+from .contact_regions import rho_upper
 from .contacts import ContactModel
 from .grasp import Grasp
 
@@ -94,8 +96,7 @@ def zeta_star_polygon(grasp: Grasp, regions: Sequence[Any], rho: float, kappa: f
     :class:`graspkit.robustness.RobustnessResult` with a 3-vector ``motion`` ``[eps_x, eps_y, omega]``,
     2-D ``worst_contacts`` and ``worst_normals``, ``offsets`` of shape (m, 1) (along each edge's
     ``tangent``), the verdict proven (``verdict_certified``) by the two fixed-contact brackets."""
-    from .robustness import RobustnessResult
-    from .contact_regions import rho_upper
+    from .robustness import RobustnessResult  # the shared result type (robustness imports this module)
 
     sides = []
     for sigma in (1.0, -1.0):
@@ -110,8 +111,6 @@ def zeta_star_polygon(grasp: Grasp, regions: Sequence[Any], rho: float, kappa: f
     sgn = np.sign(u[2] * a) if abs(u[2]) > 1e-15 else sigma * a
     s = rho * sgn
     worst = slid_grasp(grasp, regions, s)
-    from ._wrench_sets import wrench_terms
-
     g_i = wrench_terms(worst.reduced(kappa)).margins(u)
     tol = fc.tolerance
     val = float(g_i.min())
@@ -172,7 +171,6 @@ def rho_s_polygon(grasp: Grasp, regions: Sequence[Any], kappa: float, upper: flo
     :class:`graspkit.robustness.RhoSResult` (method ``"direct"``, exact: ``bracket = (rho_s, rho_s)``,
     ``lower_bound = rho_s``, ``certified``), with the motion and contact placement at which the grasp
     stops being force-closure."""
-    from .contact_regions import rho_upper
     from .robustness import RhoSResult
 
     rho_U = rho_upper(regions)
@@ -190,8 +188,6 @@ def rho_s_polygon(grasp: Grasp, regions: Sequence[Any], kappa: float, upper: flo
     s = _sense_offsets(regions, value, sigma)
     at = slid_grasp(grasp, regions, s)
     fc = force_closure(at, kappa, random_starts=0, marginal_tol=marginal_tol)
-    from ._wrench_sets import wrench_terms
-
     terms = wrench_terms(at.reduced(kappa))
     z = terms.margins(fc.motion)
     return RhoSResult(value, kappa, "direct", up, False, (), 1, (value, value), rho_U,
