@@ -1123,15 +1123,26 @@ def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
 def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: int = 48, n_local: int = 4, neighbours: int = 8,
            coarse_tau: float = 1e-4, tau_min: float = 1e-12, refine_iter: int = 200, coarse_iter: int = 400,
            tau0: float = 0.01, retry_tau: float = 1e-8, polish_starts: bool = True,
-           axis_slack: float = 0.25) -> SearchResult:
+           axis_slack: float = 0.25, seeds: np.ndarray | None = None) -> SearchResult:
     """min over phi in S^2 of v(phi) below the scaled ``cap``: sample, refine the best local minima,
     re-solve the convex problem at the refined directions that can still be the best; then (unless
     ``polish_starts`` is False) the degenerate axis candidates and the polish of step 6 (module
-    docstring)."""
-    P = np.vstack([fibonacci_sphere(samples), normal_circles(D, circle_points)])
+    docstring).
+
+    ``seeds`` (K, 3): extra rotation directions, solved with the sample and always refined (besides the
+    ``n_local`` best sample minima), e.g. the rotations of consistent motions found by Algorithm 1 (the
+    check of :func:`graspkit.robustness.rho_s`); with ``samples = circle_points = 0`` only they are."""
+    seeds = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
+    seeds = seeds[np.linalg.norm(seeds, axis=1) > 0]
+    seeds = seeds / np.linalg.norm(seeds, axis=1, keepdims=True)
+    parts = [fibonacci_sphere(samples)] if samples > 0 else []
+    if circle_points > 0:
+        parts.append(normal_circles(D, circle_points))
+    P = np.vstack(parts + [seeds])
+    is_seed = np.arange(len(P)) >= len(P) - len(seeds)
     lb = relaxed_lower_bound(D, P)
     keep = lb <= cap * (1 + 1e-9)  # the others are certainly infeasible below the cap
-    P = P[keep]
+    P, is_seed = P[keep], is_seed[keep]
     if len(P) == 0:
         return SearchResult(np.inf, fibonacci_sphere(1)[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], 0, 0, True)
     # the friction screen: directions certainly infeasible below the cap, even relaxed as phase 1 may relax
@@ -1140,10 +1151,15 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     coarse = _solve_where(D, P, todo, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
     its = coarse.iterations
     solves = int(todo.sum())
-    loc = _neighbour_minima(P, coarse.v, neighbours)
+    sampled = np.flatnonzero(~is_seed)
+    if len(sampled) >= 2:
+        loc = sampled[_neighbour_minima(P[sampled], coarse.v[sampled], neighbours)]
+    else:
+        loc = sampled[np.isfinite(coarse.v[sampled])]
+    loc = loc[np.argsort(coarse.v[loc])][:n_local]
+    loc = np.concatenate([loc, np.flatnonzero(is_seed & np.isfinite(coarse.v))])
     if loc.size == 0:
         return SearchResult(np.inf, P[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], solves, its, True)
-    loc = loc[np.argsort(coarse.v[loc])][:n_local]
     phis, finished, tj, warm, it2 = refine(D, coarse, loc, tau_min=max(tau_min, 1e-11), max_iter=refine_iter)
     its += it2
     if not finished[np.argmin(tj)]:

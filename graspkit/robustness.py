@@ -1005,7 +1005,8 @@ class RhoSResult:
         empty for the structural method (see ``candidates``).
     evaluations : int
         Runs of Algorithm 1 (including steps 1 and 2); the structural method runs only the
-        force-closure test of the nominal grasp (counted as 1).
+        force-closure test of the nominal grasp (counted as 1; the runs of its check are
+        ``check_rounds``).
     bracket : (float, float)
         Bisection: the final ``(rho1, rho2)`` with :math:`\zeta^*(\rho_1) < 0 \le \zeta^*(\rho_2)`;
         Brent: ``rho_s -+ tol_rho``; structural: ``(rho_s - gap, rho_s)``, the interval holding
@@ -1051,6 +1052,17 @@ class RhoSResult:
     certified : bool
         ``certify`` reached its relative tolerance: ``rho_s - lower_bound <= certify * rho_s``
         (``False`` with a valid but wider bracket when the budget ran out).
+    checked : bool
+        Structural method (``check``, without ``certify``): Algorithm 1 ran at :math:`0.999\rho^s` (at
+        ``upper`` when ``limited_by_rho_U``) and found the grasp force-closure there (no consistent
+        motion below the returned value, as far as Algorithm 1 sees); ``False`` when it did not run
+        or still found one after the seeded re-solves (``note`` says so).
+    check_zeta : float
+        Structural method: :math:`\zeta^*/\mathrm{scale}` of that last run of Algorithm 1 (negative when
+        ``checked``); ``nan`` when the check did not run.
+    check_rounds : int
+        Structural method: runs of Algorithm 1 by the check (1 when it passes at once; each further one
+        follows a seeded re-solve, whose candidates carry ``check: True``); 0 when it did not run.
     """
 
     rho_s: float
@@ -1073,6 +1085,9 @@ class RhoSResult:
     rest: tuple[int, ...] = ()
     lower_bound: float = math.nan
     certified: bool = False
+    checked: bool = False
+    check_zeta: float = math.nan
+    check_rounds: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         d = {
@@ -1091,6 +1106,10 @@ class RhoSResult:
         if not math.isnan(self.lower_bound):
             d["lower_bound"] = float(self.lower_bound)
             d["certified"] = bool(self.certified)
+        if not math.isnan(self.check_zeta):
+            d["checked"] = bool(self.checked)
+            d["check_zeta"] = float(self.check_zeta)
+            d["check_rounds"] = int(self.check_rounds)
         if self.motion is not None:
             d.update({
                 "motion": [float(v) for v in self.motion],
@@ -1118,12 +1137,65 @@ def _plain(value: Any) -> Any:
     return float(value)
 
 
+#: Planar faces: the structural search's answer is checked like the curved one (Algorithm 1 at
+#: (1 - _CURVED_CHECK) times it); a consistent motion found there seeds a new local solve from its rotation, at
+#: most _CURVED_CHECK_ROUNDS times.
+_PLANAR_CHECK_ROUNDS = 3
+#: ... with the caller's Algorithm 1 settings but at most this many iterations per alternating ascent (the
+#: cost of Algorithm 1 on random grasps is mostly the ascents from non-smooth optima).  Any motion it returns
+#: with zeta* >= 0 is attained, so the cap can only miss a consistent motion, never invent one.
+_PLANAR_CHECK_MAX_ITER = 20
+
+
+def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndarray,
+                  motion: np.ndarray | None) -> RobustnessResult:
+    r"""Algorithm 1 (:func:`_zeta` with the caller's settings ``zkw``, ``max_iter`` at most
+    ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two
+    rho-independent seeds given instead of recomputed: ``nominal`` (the fixed-contact optimum, the
+    motion of ``force_closure(..., random_starts=0)`` that :func:`_zeta` would compute) and, in place
+    of :func:`_structural_seed`'s own 300-sample search, ``motion`` (the structural search's minimum,
+    consistent at its value, above ``rho``: an ordinary candidate here).  Without the second the check
+    would repeat a structural search (about 35 ms of the wedge's ~70 ms).  The global seed cache is left
+    as it was (later calls of :func:`zeta_star` do not see ``motion``)."""
+    zkw = dict(zkw, max_iter=min(int(zkw["max_iter"]), _PLANAR_CHECK_MAX_ITER))
+    P.seeds.setdefault("nominal", nominal[None])
+    rho_U = rho_upper(P.regions)
+    skey = ("structural", 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho))
+    key = _seed_key(P)
+    cached = _SEED_CACHE.get(key, {})
+    had, old = skey in cached, cached.get(skey)
+    own = skey not in P.seeds and motion is not None
+    if own:
+        P.seeds[skey] = motion[None]
+    try:
+        return _zeta(P, rho, **zkw)
+    finally:
+        if own:
+            del P.seeds[skey]
+            entry = _SEED_CACHE.get(key)
+            if entry is not None:
+                if had:
+                    entry[skey] = old
+                else:
+                    entry.pop(skey, None)
+
+
 def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int,
-                      certify: float | None = None, certify_budget: int = 50_000) -> RhoSResult:
+                      certify: float | None = None, certify_budget: int = 50_000,
+                      zkw: dict[str, Any] | None = None, zero_rtol: float = 1e-12) -> RhoSResult:
     """The structural direct method on planar faces (see :mod:`graspkit._rho_s_structural`); ``note``
-    is set when the joint local solve of its best candidate did not converge.  With ``certify`` (a
-    relative tolerance) the branch and bound of :mod:`graspkit._rho_s_bound` brackets the minimum over
-    the sphere too; its attained point replaces the search's when lower."""
+    is set when the joint local solve of its best candidate did not converge, or when the check did not
+    pass.  With ``certify`` (a relative tolerance) the branch and bound of :mod:`graspkit._rho_s_bound`
+    brackets the minimum over the sphere too; its attained point replaces the search's when lower.
+
+    With ``zkw`` (Algorithm 1's settings) and without ``certify``, the check: Algorithm 1 at
+    ``(1 - _CURVED_CHECK)`` times the value (at ``upper`` when nothing is consistent below it) by
+    :func:`_planar_check`.  ``zeta* < -zero_rtol * scale`` there passes (``checked``; ``check_zeta`` its
+    zeta*/scale); else its motion is consistent below the value, so the search missed that basin:
+    its rotation seeds a local solve (:func:`graspkit._rho_s_structural.search` with ``seeds`` only,
+    whose convex solve at that rotation is already at most the check radius), and the check runs again
+    at the new value, at most ``_PLANAR_CHECK_ROUNDS`` rounds.  A check that still fails sets ``note``
+    (the caller then also runs Brent's method and keeps the smaller value)."""
     from . import _rho_s_structural as st
 
     rho_U = rho_upper(P.regions)
@@ -1138,6 +1210,7 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     res = st.search(D, cap, samples=sphere_samples, n_local=n_local, tau_min=tau_min)
     note = "" if res.refined else "direct: the local refinement of the best rotation did not converge"
     value, eps, phi, x, gap, solves = res.value, res.eps, res.phi, res.x, res.gap, res.solves
+    cands = tuple({"phi": c[0], "rho": c[1]} for c in res.candidates)
     lower, certified = math.nan, False
     if certify is not None:
         from . import _rho_s_bound as bd
@@ -1149,18 +1222,44 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
         if b.upper < value:  # the branch and bound found a lower attained point (e.g. a contact on the axis)
             value, eps, phi, x, gap = float(b.upper), b.eps, b.phi, b.x, 0.0
             note = ""
+    rounds, checked, check_zeta = 0, False, math.nan
+    if zkw is not None and certify is None:
+        for _ in range(_PLANAR_CHECK_ROUNDS):
+            at = (1.0 - _CURVED_CHECK) * value if math.isfinite(value) and value <= upper else upper
+            u0 = np.concatenate([eps, phi]) if math.isfinite(value) else None
+            z = _planar_check(P, at, zkw, fc0.motion, None if u0 is None else u0 / np.linalg.norm(u0))
+            rounds += 1
+            check_zeta = z.zeta_star / P.scale
+            if z.zeta_star < -zero_rtol * P.scale:
+                checked = True
+                break
+            # Algorithm 1's motion is consistent at ``at``: v at its rotation is at most ``at``
+            again = st.search(D, cap, samples=0, circle_points=0, seeds=z.motion[None, 3:], n_local=n_local,
+                              tau_min=tau_min)
+            solves += again.solves
+            cands = tuple(sorted(cands + tuple({"phi": c[0], "rho": c[1], "check": True} for c in again.candidates),
+                                 key=lambda c: c["rho"]))
+            if not again.value < value:
+                note = (f"direct: Algorithm 1 finds a consistent motion at {at:.8g} below the value {value:.8g} "
+                        "and the local solve from its rotation did not improve")
+                break
+            value, eps, phi, x, gap = again.value, again.eps, again.phi, again.x, again.gap
+            note = "" if again.refined else "direct: the local refinement of the best rotation did not converge"
+        else:
+            note = "direct: Algorithm 1 still finds consistent motions below the value"
     if not math.isfinite(value) or value > upper:
-        return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=solves, note=note,
-                          lower_bound=lower, certified=certified)
+        return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=solves,
+                          note=note, lower_bound=lower, certified=certified, checked=checked,
+                          check_zeta=check_zeta, check_rounds=rounds)
     u = np.concatenate([eps, phi])
     u = u / np.linalg.norm(u)
     z = _values(P, _coefficients(P, u[None]), x[None, :, 0], x[None, :, 1])[0]
     cert = float(z.min() / P.scale)
-    cands = tuple({"phi": c[0], "rho": c[1]} for c in res.candidates)
     lo = value - gap if math.isnan(lower) else lower
     return RhoSResult(value, 1.0, "direct", upper, False, (), 1, (lo, value), rho_U,
                       motion=u, worst_contacts=_positions(P, x), offsets=x, certificate=cert, gap=gap,
-                      candidates=cands, solves=solves, note=note, lower_bound=lower, certified=certified)
+                      candidates=cands, solves=solves, note=note, lower_bound=lower, certified=certified,
+                      checked=checked, check_zeta=check_zeta, check_rounds=rounds)
 
 
 #: Curved direct rho^s: Algorithm 1 checks the answer at (1 - _CURVED_CHECK) times it (a consistent motion
@@ -1238,7 +1337,8 @@ def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str
     note = ""
     if method == "direct":
         if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
-            res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local, certify, certify_budget)
+            res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local, certify, certify_budget,
+                                    zkw if check else None, zero_rtol)
             if not res.note or not math.isnan(res.lower_bound):  # certified bracket: no need of Brent
                 return res
             # not converged: the structural value is still attained (an upper bound of rho^s); Brent's
@@ -1387,6 +1487,14 @@ def rho_s(
         :math:`\kappa = 7.857` the screening's 0.3610 against 0.1949), a local solve starts from it
         (up to 3 rounds, then Brent's method).  It costs one run of Algorithm 1 near
         :math:`\rho^s` (about 1-2 s on the pipe, ~10x the direct method itself); ``False`` skips it.
+        ``"direct"`` on planar faces (without ``certify``): the same check (at ``upper`` when
+        ``limited_by_rho_U``), Algorithm 1 with the settings above but at most 20 iterations per
+        alternating ascent; a consistent motion it finds seeds the structural local solve from its
+        rotation (up to 3 rounds; then ``note`` says so and Brent's method runs too, the smaller value
+        kept).  ``checked`` and ``check_zeta`` report it.  With 300 sphere samples seeded grasp 59
+        returned 1.2291539 unchecked (Algorithm 1 finds a consistent motion at 1.2046); the check
+        brings it to 1.1916282 in one round.  Cost: one run of Algorithm 1, given the search's motion
+        and the nominal one as seeds (WEDGE on the wedge, RANDOM on the seeded random grasps).
     certify_budget : int, default 50000
         Largest number of convex problems the branch and bound may solve (then ``certified`` is
         False and ``lower_bound`` is the valid but wider bound reached).

@@ -118,6 +118,8 @@ def test_example1_exact(example1, wedge_file):
     assert r.rho_s == pytest.approx(2.5, abs=1e-8)  # exact: zeta*(2.5) = 0 (Table 1, loop 3)
     assert r.bracket[0] <= r.rho_s <= r.bracket[1] and r.gap <= 1e-8
     assert r.evaluations == 1  # only the nominal force-closure test
+    # and the check: one run of Algorithm 1 at 0.999 rho^s, which finds the grasp force-closure there
+    assert r.checked and r.check_rounds == 1 and r.check_zeta < 0.0
     # the certificate: a unit motion consistent with the contacts placed within rho^s of the nominal
     # ones, on their faces -- so the grasp is not force-closure at radius rho^s
     g = wedge_file.require_grasp("robustness")

@@ -1,0 +1,116 @@
+"""Audit of the structural direct rho^s on planar faces: is the returned value ever too high?
+
+For each seeded grasp (:func:`graspkit.testing.seeded_planar_face_grasp`, a bare grasp: every contact on the
+unbounded plane through it, ``upper = 10``) and kappa, printed as one JSON line:
+
+* ``plain``: ``rho_s(g, kappa, upper=10, check=False)`` (the structural search alone) and its time
+  (``--samples N``: with ``sphere_samples=N`` instead of the default 1000, also for ``checked``);
+* ``checked``: ``rho_s(g, kappa, upper=10)`` (the default: with the Algorithm 1 check at 0.999 rho^s on planar
+  faces, ``RhoSResult.checked``), its time, ``check_zeta`` and ``check_rounds`` (absent on a checkout without it);
+* ``alg1``: the independent check of the plain value: Algorithm 1 ``zeta_star(g, 0.999 * plain, kappa)``
+  with the placement it returns re-evaluated by :func:`graspkit.testing.attained_zeta` (``alg1_attained``,
+  the min over the contacts divided by the scale); ``alg1_attained >= 0`` is an explicit consistent motion
+  and placement below the plain value: the plain value is too high (by at least 0.1%);
+* ``dense`` (with ``--dense N``): ``rho_s(..., sphere_samples=N, check=False)``, a denser search.
+
+A final summary line counts the cases where the plain (and the checked) value is too high: Algorithm 1 finds
+an attained consistent motion at 0.999 of it, or the dense search is lower by more than ``1e-7`` relative.
+
+Run:  PYTHONPATH=. /tmp/venv/bin/python bench/check_rho_s_structural.py [--grasps 0-99] [--kappa 1 2]
+      [--dense 5000] [--no-checked] > audit.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from graspkit._wrench_sets import wrench_terms
+from graspkit.robustness import rho_s, zeta_star
+from graspkit.testing import attained_zeta, seeded_planar_face_grasp
+
+UPPER = 10.0
+
+
+def _timed(f):
+    t = time.perf_counter()
+    out = f()
+    return out, time.perf_counter() - t
+
+
+def _scale(g, kappa: float) -> float:
+    """The scale of zeta (the largest contact normal wrench, :func:`graspkit.closure.wrench_terms`)."""
+    return float(wrench_terms(g.reduced(kappa)).scale)
+
+
+def audit_case(index: int, kappa: float, dense: int | None, checked: bool, samples: int = 1000) -> dict:
+    g = seeded_planar_face_grasp(index)
+    row: dict = {"grasp": index, "kappa": kappa}
+    plain, row["plain_s"] = _timed(lambda: rho_s(g, kappa, upper=UPPER, check=False, sphere_samples=samples))
+    row["plain"] = plain.rho_s
+    row["plain_note"] = plain.note
+    if checked:
+        chk, row["checked_s"] = _timed(lambda: rho_s(g, kappa, upper=UPPER, sphere_samples=samples))
+        row["checked"] = chk.rho_s
+        for name in ("checked", "check_zeta", "check_rounds"):
+            if hasattr(chk, name):
+                row["flag" if name == "checked" else name] = getattr(chk, name)
+        if chk.motion is not None:
+            row["checked_attained"] = float(attained_zeta(g, chk.motion, chk.worst_contacts, kappa).min()
+                                            / _scale(g, kappa))
+    if 0.0 < plain.rho_s < UPPER and math.isfinite(plain.rho_s):
+        z, row["alg1_s"] = _timed(lambda: zeta_star(g, 0.999 * plain.rho_s, kappa))
+        row["alg1"] = z.zeta_star / _scale(g, kappa)
+        row["alg1_attained"] = float(attained_zeta(g, z.motion, z.worst_contacts, kappa).min() / _scale(g, kappa))
+        if z.zeta_star >= 0.0:  # how far down a consistent motion exists: Algorithm 1 at lower radii
+            lo = 0.999 * plain.rho_s
+            for f in (0.99, 0.98, 0.95, 0.9, 0.8):
+                zz = zeta_star(g, f * plain.rho_s, kappa)
+                if zz.zeta_star < 0.0:
+                    break
+                lo = f * plain.rho_s
+            row["consistent_at"] = lo
+    if dense:
+        d, row["dense_s"] = _timed(lambda: rho_s(g, kappa, upper=UPPER, sphere_samples=dense, check=False))
+        row["dense"] = d.rho_s
+    return row
+
+
+def _indices(spec: str) -> list[int]:
+    out: list[int] = []
+    for part in spec.split(","):
+        a, _, b = part.partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--grasps", default="0-99", help="indices, e.g. 0-99 or 3,17,59")
+    ap.add_argument("--kappa", type=float, nargs="+", default=[1.0])
+    ap.add_argument("--dense", type=int, default=None, help="also a search with this many sphere samples")
+    ap.add_argument("--no-checked", action="store_true", help="skip the default (checked) rho_s")
+    ap.add_argument("--samples", type=int, default=1000, help="sphere_samples of the plain and checked searches")
+    args = ap.parse_args()
+    high_plain, high_checked, dense_lower, n = [], [], [], 0
+    for kappa in args.kappa:
+        for i in _indices(args.grasps):
+            row = audit_case(i, kappa, args.dense, not args.no_checked, args.samples)
+            print(json.dumps(row), flush=True)
+            n += 1
+            if row.get("alg1_attained", -1.0) >= 0.0:
+                high_plain.append((i, kappa, row["plain"], row.get("consistent_at")))
+                if "checked" in row and row["checked"] > row["consistent_at"] * (1 + 1e-9):
+                    high_checked.append((i, kappa, row["checked"]))
+            if "dense" in row and row["dense"] < row["plain"] * (1 - 1e-7):
+                dense_lower.append((i, kappa, row["plain"], row["dense"]))
+    print(json.dumps({"cases": n, "plain_too_high_alg1": high_plain, "checked_too_high": high_checked,
+                      "dense_lower": dense_lower}))
+
+
+if __name__ == "__main__":
+    main()
