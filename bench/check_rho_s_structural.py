@@ -3,7 +3,7 @@
 For each seeded grasp (:func:`graspkit.testing.seeded_planar_face_grasp`, a bare grasp: every contact on the
 unbounded plane through it, ``upper = 10``) and kappa, printed as one JSON line:
 
-* ``plain``: ``rho_s(g, kappa, upper=10, check=False)`` (the structural search alone) and its time
+* ``plain``: ``rho_s(g, kappa, upper=10, check=False)`` (the structural search alone) and its CPU time
   (``--samples N``: with ``sphere_samples=N`` instead of the default 1000, also for ``checked``);
 * ``checked``: ``rho_s(g, kappa, upper=10)`` (the default: with the Algorithm 1 check at 0.999 rho^s on planar
   faces, ``RhoSResult.checked``), its time, ``check_zeta`` and ``check_rounds`` (absent on a checkout without it);
@@ -37,9 +37,10 @@ UPPER = 10.0
 
 
 def _timed(f):
-    t = time.perf_counter()
+    """``f()`` and its CPU time (s; the machine may be shared, wall times are noisy)."""
+    t = time.process_time()
     out = f()
-    return out, time.perf_counter() - t
+    return out, time.process_time() - t
 
 
 def _scale(g, kappa: float) -> float:

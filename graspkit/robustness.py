@@ -1144,7 +1144,7 @@ _PLANAR_CHECK_ROUNDS = 3
 #: ... with the caller's Algorithm 1 settings but at most this many iterations per alternating ascent (the
 #: cost of Algorithm 1 on random grasps is mostly the ascents from non-smooth optima).  Any motion it returns
 #: with zeta* >= 0 is attained, so the cap can only miss a consistent motion, never invent one.
-_PLANAR_CHECK_MAX_ITER = 20
+_PLANAR_CHECK_MAX_ITER = 10
 
 
 def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndarray,
@@ -1155,8 +1155,17 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     motion of ``force_closure(..., random_starts=0)`` that :func:`_zeta` would compute) and, in place
     of :func:`_structural_seed`'s own 300-sample search, ``motion`` (the structural search's minimum,
     consistent at its value, above ``rho``: an ordinary candidate here).  Without the second the check
-    would repeat a structural search (about 35 ms of the wedge's ~70 ms).  The global seed cache is left
-    as it was (later calls of :func:`zeta_star` do not see ``motion``)."""
+    would repeat a structural search: on the wedge 60 ms of CPU instead of 17 (a loaded machine; the
+    search itself ~100 there).  The global seed cache is left as it was (later calls of :func:`zeta_star`
+    do not see ``motion``).
+
+    It is a heuristic, not a certificate: a motion with ``zeta* >= 0`` is attained (a genuine consistent
+    motion), but ``zeta* < 0`` only says that this run of Algorithm 1 found none.  On deliberately weak
+    searches (8 or 20 sphere samples, ``n_local = 1``) over the 42 non-trivial grasps of seeded grasps
+    0-99, 11 too-high values (by 3-50%), it found a consistent motion below 9 (with ``max_iter`` 200, 20
+    or 10 alike; ``n_polish = 2`` found 8); the two it missed (grasps 61 and 64, 5% and 18% too high) are
+    misses of Algorithm 1 itself (with the seed of :func:`_structural_seed`, a 300-sample search stronger
+    than those weak ones, it finds both)."""
     zkw = dict(zkw, max_iter=min(int(zkw["max_iter"]), _PLANAR_CHECK_MAX_ITER))
     P.seeds.setdefault("nominal", nominal[None])
     rho_U = rho_upper(P.regions)
@@ -1488,7 +1497,7 @@ def rho_s(
         (up to 3 rounds, then Brent's method).  It costs one run of Algorithm 1 near
         :math:`\rho^s` (about 1-2 s on the pipe, ~10x the direct method itself); ``False`` skips it.
         ``"direct"`` on planar faces (without ``certify``): the same check (at ``upper`` when
-        ``limited_by_rho_U``), Algorithm 1 with the settings above but at most 20 iterations per
+        ``limited_by_rho_U``), Algorithm 1 with the settings above but at most 10 iterations per
         alternating ascent; a consistent motion it finds seeds the structural local solve from its
         rotation (up to 3 rounds; then ``note`` says so and Brent's method runs too, the smaller value
         kept).  ``checked`` and ``check_zeta`` report it.  With 300 sphere samples seeded grasp 59
