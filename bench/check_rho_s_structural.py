@@ -16,6 +16,13 @@ unbounded plane through it, ``upper = 10``) and kappa, printed as one JSON line:
 A final summary line counts the cases where the plain (and the checked) value is too high: Algorithm 1 finds
 an attained consistent motion at 0.999 of it, or the dense search is lower by more than ``1e-7`` relative.
 
+Measured (fe90d9a + the check; CPU on a shared machine): seeded grasps 0-99, 42 with rho^s > 0 at kappa 1, 23 at
+kappa 2.  Default search (1000 samples): too high in none, by Algorithm 1 at 0.999 rho^s or against 5000 samples
+(equal to 1e-7 on all 65); the check passes in one round on all, values unchanged, at a median 1.8x (kappa 1,
++0.42 s, at most +0.90 s) and 1.3x (kappa 2) the search's CPU.  With ``--samples 300``: grasp 59 too high
+(1.2291539; Algorithm 1 attains a consistent placement at 0.999 of it and still at 0.98, 1.2046); checked:
+1.1916282 in 2 rounds.
+
 Run:  PYTHONPATH=. /tmp/venv/bin/python bench/check_rho_s_structural.py [--grasps 0-99] [--kappa 1 2]
       [--dense 5000] [--no-checked] > audit.jsonl
 """

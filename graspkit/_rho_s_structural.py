@@ -110,6 +110,13 @@ an axis through two moved hard contacts, which no strictly feasible point attain
 0.716979] of :func:`graspkit._rho_s_bound.certify`.  Step 6 reaches 0.747821 and 0.716972 (refined) and
 changes none of the 13 others.  When ``SearchResult.refined`` is False the caller
 (:func:`graspkit.robustness.rho_s`) also runs Brent's method and keeps the smaller value.
+
+The caller also checks the value (``rho_s(..., check=True)``, the default): Algorithm 1 at 0.999 times it;
+the rotation of a consistent motion found there seeds a new local solve (``search(..., seeds=...)`` with
+``samples = circle_points = 0``).  Audit (bench/check_rho_s_structural.py, seeded grasps 0-99 at kappa 1 and 2,
+65 with rho^s > 0): with the default 1000 samples no value too high, neither by Algorithm 1 at 0.999 rho^s
+nor against 5000 samples; with 300 samples only grasp 59 (1.2291539, a consistent motion exists at 1.2046;
+1000 and 5000 give 1.1916282), which the check corrects in one round.
 """
 
 from __future__ import annotations

@@ -1503,7 +1503,12 @@ def rho_s(
         kept).  ``checked`` and ``check_zeta`` report it.  With 300 sphere samples seeded grasp 59
         returned 1.2291539 unchecked (Algorithm 1 finds a consistent motion at 1.2046); the check
         brings it to 1.1916282 in one round.  Cost: one run of Algorithm 1, given the search's motion
-        and the nominal one as seeds (WEDGE on the wedge, RANDOM on the seeded random grasps).
+        and the nominal one as seeds, when it passes (it did on all 65 non-trivial cases of seeded grasps
+        0-99 at kappa 1 and 2, values unchanged; bench/check_rho_s_structural.py); each further round
+        adds a run and a seeded local solve.  Measured in CPU time: the wedge 1.3x the search alone
+        (57 -> 75 ms); the seeded grasps at kappa 1 a median 1.8x (+0.42 s, at most +0.90 s), at kappa 2
+        1.3x (+0.09 s, at most +0.80 s).  It is not a certificate (``certify`` is): it finds only the
+        consistent motions Algorithm 1 finds.
     certify_budget : int, default 50000
         Largest number of convex problems the branch and bound may solve (then ``certified`` is
         False and ``lower_bound`` is the valid but wider bound reached).
