@@ -11,10 +11,13 @@ unbounded plane through it, ``upper = 10``) and kappa, printed as one JSON line:
   with the placement it returns re-evaluated by :func:`graspkit.testing.attained_zeta` (``alg1_attained``,
   the min over the contacts divided by the scale); ``alg1_attained >= 0`` is an explicit consistent motion
   and placement below the plain value: the plain value is too high (by at least 0.1%);
-* ``dense`` (with ``--dense N``): ``rho_s(..., sphere_samples=N, check=False)``, a denser search.
+* ``dense`` (with ``--dense N``): ``rho_s(..., sphere_samples=N, check=False)``, a denser search;
+* ``rotated`` (with ``--rotations K``): the plain search on K rotated copies of the grasp (rho^s is invariant,
+  the sample is fixed in the grasp's frame: other samples of the same problem).
 
 A final summary line counts the cases where the plain (and the checked) value is too high: Algorithm 1 finds
-an attained consistent motion at 0.999 of it, or the dense search is lower by more than ``1e-7`` relative.
+an attained consistent motion at 0.999 of it, or the dense search or a rotated copy is lower by more than ``1e-7``
+relative.
 
 Measured (fe90d9a + the check; CPU on a shared machine): seeded grasps 0-99, 42 with rho^s > 0 at kappa 1, 23 at
 kappa 2.  Default search (1000 samples): too high in none, by Algorithm 1 at 0.999 rho^s or against 5000 samples
@@ -38,7 +41,7 @@ import numpy as np
 
 from graspkit._wrench_sets import wrench_terms
 from graspkit.robustness import rho_s, zeta_star
-from graspkit.testing import attained_zeta, seeded_planar_face_grasp
+from graspkit.testing import attained_zeta, random_rotation, seeded_planar_face_grasp
 
 UPPER = 10.0
 
@@ -55,7 +58,8 @@ def _scale(g, kappa: float) -> float:
     return float(wrench_terms(g.reduced(kappa)).scale)
 
 
-def audit_case(index: int, kappa: float, dense: int | None, checked: bool, samples: int = 1000) -> dict:
+def audit_case(index: int, kappa: float, dense: int | None, checked: bool, samples: int = 1000,
+               rotations: int = 0) -> dict:
     g = seeded_planar_face_grasp(index)
     row: dict = {"grasp": index, "kappa": kappa}
     plain, row["plain_s"] = _timed(lambda: rho_s(g, kappa, upper=UPPER, check=False, sphere_samples=samples))
@@ -85,6 +89,11 @@ def audit_case(index: int, kappa: float, dense: int | None, checked: bool, sampl
     if dense:
         d, row["dense_s"] = _timed(lambda: rho_s(g, kappa, upper=UPPER, sphere_samples=dense, check=False))
         row["dense"] = d.rho_s
+    if rotations and plain.rho_s > 0.0:
+        # rho^s is invariant under rigid motions, the search's sample is not (it lives in the grasp's frame)
+        rng = np.random.default_rng(1000 + index)
+        row["rotated"] = [rho_s(g.moved(random_rotation(rng), np.zeros(3)), kappa, upper=UPPER,
+                                sphere_samples=samples, check=False).rho_s for _ in range(rotations)]
     return row
 
 
@@ -103,11 +112,12 @@ def main() -> None:
     ap.add_argument("--dense", type=int, default=None, help="also a search with this many sphere samples")
     ap.add_argument("--no-checked", action="store_true", help="skip the default (checked) rho_s")
     ap.add_argument("--samples", type=int, default=1000, help="sphere_samples of the plain and checked searches")
+    ap.add_argument("--rotations", type=int, default=0, help="also the plain search on this many rotated copies")
     args = ap.parse_args()
-    high_plain, high_checked, dense_lower, n = [], [], [], 0
+    high_plain, high_checked, dense_lower, rotated_lower, n = [], [], [], [], 0
     for kappa in args.kappa:
         for i in _indices(args.grasps):
-            row = audit_case(i, kappa, args.dense, not args.no_checked, args.samples)
+            row = audit_case(i, kappa, args.dense, not args.no_checked, args.samples, args.rotations)
             print(json.dumps(row), flush=True)
             n += 1
             if row.get("alg1_attained", -1.0) >= 0.0:
@@ -116,8 +126,10 @@ def main() -> None:
                     high_checked.append((i, kappa, row["checked"]))
             if "dense" in row and row["dense"] < row["plain"] * (1 - 1e-7):
                 dense_lower.append((i, kappa, row["plain"], row["dense"]))
+            if row.get("rotated") and min(row["rotated"]) < row["plain"] * (1 - 1e-7):
+                rotated_lower.append((i, kappa, row["plain"], min(row["rotated"])))
     print(json.dumps({"cases": n, "plain_too_high_alg1": high_plain, "checked_too_high": high_checked,
-                      "dense_lower": dense_lower}))
+                      "dense_lower": dense_lower, "rotated_lower": rotated_lower}))
 
 
 if __name__ == "__main__":

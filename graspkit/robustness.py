@@ -1139,7 +1139,7 @@ def _plain(value: Any) -> Any:
 
 #: Planar faces: the structural search's answer is checked like the curved one (Algorithm 1 at
 #: (1 - _CURVED_CHECK) times it); a consistent motion found there seeds a new local solve from its rotation, at
-#: most _CURVED_CHECK_ROUNDS times.
+#: most _PLANAR_CHECK_ROUNDS times.
 _PLANAR_CHECK_ROUNDS = 3
 #: ... with the caller's Algorithm 1 settings but at most this many iterations per alternating ascent (the
 #: cost of Algorithm 1 on random grasps is mostly the ascents from non-smooth optima).  Any motion it returns
