@@ -22,9 +22,10 @@ relative.
 Measured (fe90d9a + the check; CPU on a shared machine): seeded grasps 0-99, 42 with rho^s > 0 at kappa 1, 23 at
 kappa 2.  Default search (1000 samples): too high in none, by Algorithm 1 at 0.999 rho^s or against 5000 samples
 (equal to 1e-7 on all 65); the check passes in one round on all, values unchanged, at a median 1.8x (kappa 1,
-+0.42 s, at most +0.90 s) and 1.3x (kappa 2) the search's CPU.  With ``--samples 300``: grasp 59 too high
-(1.2291539; Algorithm 1 attains a consistent placement at 0.999 of it and still at 0.98, 1.2046); checked:
-1.1916282 in 2 rounds.
++0.42 s, at most +0.90 s) and 1.3x (kappa 2) the search's CPU.  ``--rotations 3`` (kappa 1): no rotated copy lower.
+Grasps 100-199 at kappa 1 (47 with rho^s > 0, ``--rotations 2``): none too high; the check passes in one round on
+all, a median 2.1x (+0.49 s, at most +1.65 s).  With ``--samples 300``: grasp 59 too high (1.2291539; Algorithm 1
+attains a consistent placement at 0.999 of it and still at 0.98, 1.2046); checked: 1.1916282 in 2 rounds.
 
 Run:  PYTHONPATH=. /tmp/venv/bin/python bench/check_rho_s_structural.py [--grasps 0-99] [--kappa 1 2]
       [--dense 5000] [--no-checked] > audit.jsonl
