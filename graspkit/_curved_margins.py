@@ -65,7 +65,7 @@ import numpy as np
 from .errors import SpecError
 
 __all__ = ["CurvedPatch", "PatchRows", "make_patch", "zeta_values", "curved_margins", "curved_margins_many",
-           "zeta_grad_u", "apex_flags", "kkt_newton"]
+           "zeta_grad_u", "apex_flags", "kkt_newton", "kkt_newton_many"]
 
 
 
@@ -819,6 +819,126 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     regions: the fixed-contact model misses the curvature that the moving contacts add to
     :math:`g_i(u)`, and the alternation crawls; this step sees it and converges quadratically.
     """
+    (un, got), = kkt_newton_many([(u, offsets, active, geoms, codes, mu, ms, rho, kinks)], iters=iters, h=h,
+                                 tol=tol, kink_rtol=kink_rtol)
+    if info is not None and got is not None:
+        info.update(got)
+    return un
+
+
+def _geom_key(geom) -> tuple:
+    """What identifies a contact's geometry in :func:`kkt_newton_many`'s grouping: the patch object of a
+    curved region (cached per problem and radius), the frame's values of a planar face."""
+    if geom[0] == "curved":
+        return ("curved", id(geom[1]))
+    return ("planar",) + tuple(np.asarray(v, dtype=float).tobytes() for v in geom[1:])
+
+
+class _KKTSystem:
+    """The KKT system of :func:`kkt_newton` for one model (active contacts, their charts and apex flags)
+    and its residual at many points at once: the rows of several problems of the same model (e.g. the
+    lanes of :func:`graspkit.robustness._ascend_together`) go through one batched evaluation, each row
+    computed as it would be alone."""
+
+    def __init__(self, act, maps, ks, scl, kink, codes, mu, ms, h: float) -> None:
+        self.act, self.maps, self.ks, self.scl, self.kink = act, maps, ks, scl, kink
+        self.codes, self.mu, self.ms, self.h = codes, mu, ms, h
+        a = self.a = len(act)
+        self.oy = 6 + np.cumsum([0] + ks)
+        self.ol = self.oy[-1]  # lambdas
+        self.ow = self.ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
+        self.nx = int(self.ow[-1])
+        # the y-derivatives of psi: the five-point central difference (error O(h^4) + rounding/h)
+        fd = np.array([1.0, -1.0, 2.0, -2.0])
+        self.stencils = []
+        for k in ks:
+            st = np.zeros((1 + 4 * k, k))
+            for c in range(k):
+                st[1 + 4 * c:5 + 4 * c, c] = h * fd
+            self.stencils.append(st)
+        self.steps = np.full(self.nx, 1e-7)
+        self._jac_index: dict = {}
+
+    def psi(self, j, i, U, r, n, o, w):
+        """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
+        U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
+        e, f = U[:, :3], U[:, 3:]
+        mu, ms, codes = self.mu, self.ms, self.codes
+        if self.kink[j]:
+            tt = _cross(n, o)
+            v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
+            lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
+            g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
+            d = e + _cross(f, r[:, 0])
+            return lin, g, np.stack([_dot(o[:, 0], d), _dot(tt[:, 0], d)], axis=1)
+        vals = zeta_values(e, f, r, n, int(codes[i]), float(mu[i]), float(ms[i]))
+        g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
+        return vals, g, None
+
+    def jac_index(self, L: int):
+        """For ``L`` blocks of rows ``z``, ``z + steps e_c`` (c < nx): per contact j, the rows whose
+        position of contact j differs (the centre and its own y-columns) and the map of every row to
+        one of them (rows z + steps e_c move contact j's position only for c in its y-block)."""
+        hit = self._jac_index.get(L)
+        if hit is None:
+            B, out = 1 + self.nx, []
+            for j in range(self.a):
+                rows = np.r_[0, 1 + self.oy[j]:1 + self.oy[j + 1]]
+                m = np.zeros(B, dtype=int)
+                m[1 + self.oy[j]:1 + self.oy[j + 1]] = np.arange(1, self.ks[j] + 1)
+                out.append(((np.arange(L)[:, None] * B + rows[None]).ravel(),
+                            (np.arange(L)[:, None] * len(rows) + m[None]).ravel()))
+            hit = self._jac_index[L] = out
+        return hit
+
+    def resid_many(self, X, jac: int = 0):
+        """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass).  ``jac = L > 0``: X is ``L``
+        blocks of ``z`` and ``z + steps e_c`` for every column c (see :meth:`resid_jac`); the surface
+        frames are evaluated at the distinct positions only."""
+        B = len(X)
+        a, ol, oy, ow, h = self.a, self.ol, self.oy, self.ow, self.h
+        U = X[:, :6]
+        lam = X[:, ol:ol + a]
+        nu, t = X[:, ol + a], X[:, ol + a + 1]
+        Ru = -2.0 * nu[:, None] * U
+        rest = []
+        index = self.jac_index(jac) if jac else None
+        for j, i in enumerate(self.act):
+            k, st = self.ks[j], self.stencils[j]
+            y = X[:, oy[j]:oy[j + 1]]
+            S = len(st)
+            if jac and k:
+                rows, m = index[j]
+                yd = y[rows]
+                q = (yd[:, None, :] + st[None] * self.scl[j]).reshape(len(yd) * S, k)
+                r, n, o = (v.reshape(len(yd), S, 3)[m] for v in self.maps[j](q))
+            else:
+                q = (y[:, None, :] + st[None] * self.scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
+                r, n, o = (v.reshape(B, S, 3) for v in self.maps[j](q))
+            vals, g, T = self.psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
+            Ru = Ru + lam[:, j:j + 1] * g
+            if k:
+                v4 = vals[:, 1:].reshape(B, k, 4)
+                rest.append((8.0 * (v4[..., 0] - v4[..., 1]) - (v4[..., 2] - v4[..., 3])) / (12.0 * h))
+            rest.append((vals[:, 0] - t)[:, None])
+            if T is not None:
+                rest.append(T)
+        return np.concatenate([Ru] + rest + [(lam.sum(axis=1) - 1.0)[:, None], _dot6(U, U)[:, None] - 1.0], axis=1)
+
+    def resid_jac(self, Z):
+        """The residuals at the rows of ``Z`` (L, nx) and their forward-difference Jacobians (L, nx, nx),
+        from one batched evaluation (the cost is per call more than per row: a trial point of the line
+        search comes with its Jacobian, used by the next iteration when the point is accepted)."""
+        L, nx = Z.shape
+        rows = (Z[:, None, :] + np.vstack([np.zeros(nx), np.diag(self.steps)])[None]).reshape(L * (1 + nx), nx)
+        # (the first row of each block is z itself: z + 0.0 == z)
+        Rz = self.resid_many(rows, jac=L).reshape(L, 1 + nx, nx)
+        return Rz[:, 0], ((Rz[:, 1:] - Rz[:, :1]) / self.steps[None, :, None]).transpose(0, 2, 1)
+
+
+def _kkt_setup(u, offsets, active, geoms, codes, mu, ms, rho, kink_rtol, kinks):
+    """The model of one :func:`kkt_newton` problem and its starting point: (key, system arguments, x0,
+    maps) or None (a soft contact at the apex of its cone: not handled)."""
     act = [int(i) for i in active]
     a = len(act)
     maps, y0, scl, kink, frm = [], [], [], [], []
@@ -839,77 +959,9 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         kink.append(bool(at_apex))
     ks = [len(y) for y in y0]
     oy = 6 + np.cumsum([0] + ks)
-    ol = oy[-1]  # lambdas
-    ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
+    ol = oy[-1]
+    ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])
     nx = ow[-1]
-
-    # the y-derivatives of psi: the five-point central difference (error O(h^4) + rounding/h)
-    fd = np.array([1.0, -1.0, 2.0, -2.0])
-    stencils = []
-    for k in ks:
-        st = np.zeros((1 + 4 * k, k))
-        for c in range(k):
-            st[1 + 4 * c:5 + 4 * c, c] = h * fd
-        stencils.append(st)
-
-    def psi(j, i, U, r, n, o, w):
-        """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
-        U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
-        e, f = U[:, :3], U[:, 3:]
-        if kink[j]:
-            tt = _cross(n, o)
-            v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
-            lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
-            g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
-            d = e + _cross(f, r[:, 0])
-            return lin, g, np.stack([_dot(o[:, 0], d), _dot(tt[:, 0], d)], axis=1)
-        vals = zeta_values(e, f, r, n, int(codes[i]), float(mu[i]), float(ms[i]))
-        g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
-        return vals, g, None
-
-    # resid_jac's rows z + steps e_c move contact j's position only for c in its y-block: the others
-    # take the positions (and frames) of row 0
-    jac_rows = [np.r_[0, 1 + oy[j]:1 + oy[j + 1]] for j in range(a)]
-    jac_maps = []
-    for j in range(a):
-        m = np.zeros(1 + nx, dtype=int)
-        m[1 + oy[j]:1 + oy[j + 1]] = np.arange(1, ks[j] + 1)
-        jac_maps.append(m)
-
-    def resid_many(X, jac=False):
-        """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass: the finite-difference
-        Jacobian's columns at once).  ``jac``: X is ``z`` and ``z + steps e_c`` for every column c (see
-        resid_jac); the surface frames are evaluated at the distinct positions only."""
-        B = len(X)
-        U = X[:, :6]
-        lam = X[:, ol:ol + a]
-        nu, t = X[:, ol + a], X[:, ol + a + 1]
-        Ru = -2.0 * nu[:, None] * U
-        rest = []
-        for j, i in enumerate(act):
-            k, st = ks[j], stencils[j]
-            y = X[:, oy[j]:oy[j + 1]]
-            S = len(st)
-            if jac and k:
-                yd = y[jac_rows[j]]
-                q = (yd[:, None, :] + st[None] * scl[j]).reshape(len(yd) * S, k)
-                r, n, o = (v.reshape(len(yd), S, 3)[jac_maps[j]] for v in maps[j](q))
-            else:
-                q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
-                r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
-            vals, g, T = psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
-            Ru = Ru + lam[:, j:j + 1] * g
-            if k:
-                v4 = vals[:, 1:].reshape(B, k, 4)
-                rest.append((8.0 * (v4[..., 0] - v4[..., 1]) - (v4[..., 2] - v4[..., 3])) / (12.0 * h))
-            rest.append((vals[:, 0] - t)[:, None])
-            if T is not None:
-                rest.append(T)
-        return np.concatenate([Ru] + rest + [(lam.sum(axis=1) - 1.0)[:, None], _dot6(U, U)[:, None] - 1.0], axis=1)
-
-    def resid(x):
-        return resid_many(x[None])[0]
-
     # start: u, y0; lambda, nu and lambda_j w_j by least squares on the u-stationarity (linear in them)
     x = np.zeros(nx)
     x[:6] = u
@@ -945,46 +997,91 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             lw = sol[a + 1 + 2 * e_:a + 3 + 2 * e_]
             x[ow[j]:ow[j + 1]] = lw / sol[j] if abs(sol[j]) > 1e-300 else 0.0
             e_ += 1
-    steps = np.full(nx, 1e-7)
+    key = (tuple(act), tuple(kink), tuple(ks), tuple(_geom_key(geoms[i]) for i in act), float(rho),
+           tuple((int(codes[i]), float(mu[i]), float(ms[i])) for i in act),
+           tuple(np.asarray(s, dtype=float).tobytes() for s in scl))
+    return key, (act, maps, ks, scl, kink, codes, mu, ms), x
 
-    def resid_jac(z):
-        """The residual at ``z`` and its forward-difference Jacobian, from one batched evaluation (the
-        cost is per call more than per row: a trial point of the line search comes with its Jacobian,
-        used by the next iteration when the point is accepted)."""
-        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]), jac=True)
-        return Rz[0], ((Rz[1:] - Rz[0]) / steps[:, None]).T
 
-    R, J = resid_jac(x)
+def _solve_each(J: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``solve(J[l], rhs[l])`` for every l, and which succeeded (a singular J[l] fails alone)."""
+    try:
+        return np.linalg.solve(J, rhs[..., None])[..., 0], np.ones(len(J), dtype=bool)
+    except np.linalg.LinAlgError:
+        out, ok = np.zeros_like(rhs), np.ones(len(J), dtype=bool)
+        for l in range(len(J)):
+            try:
+                out[l] = np.linalg.solve(J[l], rhs[l])
+            except np.linalg.LinAlgError:
+                ok[l] = False
+        return out, ok
+
+
+def _kkt_iterate(sysm: _KKTSystem, X: np.ndarray, iters: int, tol: float):
+    """Newton's method with backtracking on the residual, for the rows of ``X`` (L, nx) side by side:
+    each row takes the steps it would take alone.  Returns (X, R, ok (L,))."""
+    R, J = sysm.resid_jac(X)
+    L = len(X)
+    state = np.zeros(L, dtype=int)  # 0 iterating, 1 stopped, -1 failed
     for _ in range(iters):
-        try:
-            dx = np.linalg.solve(J, -R)
-        except np.linalg.LinAlgError:
-            return None
-        if not np.all(np.isfinite(dx)):
-            return None
-        ro = float(np.max(np.abs(R)))
+        live = np.flatnonzero(state == 0)
+        if not len(live):
+            break
+        dx = np.zeros((L, sysm.nx))
+        dl, ok = _solve_each(J[live], -R[live])
+        dx[live] = dl
+        ok &= np.all(np.isfinite(dl), axis=1)
+        state[live[~ok]] = -1
+        live = live[ok]
+        ro = np.max(np.abs(R), axis=1)
+        trying = live
         for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
-            xn = x + alpha * dx
-            Rn, Jn = resid_jac(xn)
-            rn = float(np.max(np.abs(Rn)))
-            if rn < ro:
+            if not len(trying):
                 break
-        else:
-            if ro < 1e-8:
-                break  # at the finite-difference noise floor
-            return None  # no decrease along the Newton direction: the model does not fit
-        x, R, J = xn, Rn, Jn
-        if rn <= tol or np.max(np.abs(dx)) <= 1e-12 or (rn < 1e-8 and rn > 0.1 * ro):
-            break  # converged, or stagnating at the finite-difference noise floor
-    lam = x[ol:ol + a]
-    if not np.all(np.isfinite(x)) or np.any(lam < -1e-9) or np.max(np.abs(R)) > 1e-8:
-        return None
-    for j in range(a):
-        if kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9:
-            return None
-    if info is not None:
-        info.update(t=float(x[ol + a + 1]), nu=float(x[ol + a]),
-                    points={i: maps[j](x[oy[j]:oy[j + 1]][None] if ks[j] else np.zeros((1, 0)))[0][0]
-                            for j, i in enumerate(act)})
-    un = x[:6]
-    return un / np.linalg.norm(un)
+            xn = X[trying] + alpha * dx[trying]
+            Rn, Jn = sysm.resid_jac(xn)
+            rn = np.max(np.abs(Rn), axis=1)
+            acc = rn < ro[trying]
+            got = trying[acc]
+            X[got], R[got], J[got] = xn[acc], Rn[acc], Jn[acc]
+            rg, og = rn[acc], ro[got]
+            conv = (rg <= tol) | (np.max(np.abs(dx[got]), axis=1) <= 1e-12) | ((rg < 1e-8) & (rg > 0.1 * og))
+            state[got[conv]] = 1  # converged, or stagnating at the finite-difference noise floor
+            trying = trying[~acc]
+        # no decrease along the Newton direction: at the finite-difference noise floor, or the model
+        # does not fit
+        state[trying] = np.where(ro[trying] < 1e-8, 1, -1)
+    return X, R, state >= 0
+
+
+def kkt_newton_many(problems, *, iters: int = 12, h: float = 1e-4, tol: float = 1e-14, kink_rtol: float = 1e-6):
+    r""":func:`kkt_newton` of several problems ``(u, offsets, active, geoms, codes, mu, ms, rho, kinks)``
+    at once: the problems of one model (the same active contacts, charts, apex flags and geometry) are
+    iterated side by side (:class:`_KKTSystem`: one residual evaluation per step for all of them, each
+    taking the steps it takes alone).  Returns, per problem, ``(u, info)`` (``info`` the dict of
+    :func:`kkt_newton`) or ``(None, None)``."""
+    out: list = [(None, None)] * len(problems)
+    groups: dict = {}
+    for p, (u, offsets, active, geoms, codes, mu, ms, rho, kinks) in enumerate(problems):
+        s = _kkt_setup(np.asarray(u, dtype=float), offsets, active, geoms, codes, mu, ms, rho, kink_rtol, kinks)
+        if s is not None:
+            g = groups.setdefault(s[0], [s[1], [], []])
+            g[1].append(p)
+            g[2].append(s[2])
+    for args, idx, xs in groups.values():
+        sysm = _KKTSystem(*args, h=h)
+        X, R, ok = _kkt_iterate(sysm, np.array(xs), iters, tol)
+        a, ol, oy, ow = sysm.a, sysm.ol, sysm.oy, sysm.ow
+        for l, p in enumerate(idx):
+            x = X[l]
+            lam = x[ol:ol + a]
+            if not ok[l] or not np.all(np.isfinite(x)) or np.any(lam < -1e-9) or np.max(np.abs(R[l])) > 1e-8:
+                continue
+            if any(sysm.kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9 for j in range(a)):
+                continue
+            info = dict(t=float(x[ol + a + 1]), nu=float(x[ol + a]),
+                        points={i: sysm.maps[j](x[oy[j]:oy[j + 1]][None] if sysm.ks[j] else np.zeros((1, 0)))[0][0]
+                                for j, i in enumerate(sysm.act)})
+            un = x[:6]
+            out[p] = (un / np.linalg.norm(un), info)
+    return out

@@ -129,7 +129,7 @@ import numpy as np
 
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
-from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
+from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton_many, make_patch
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -416,27 +416,52 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
 def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
     """Run ascents (generators of :func:`_ascent`) side by side: each round, the motions every lane asks
     the inner maxima of go to one call of :func:`_margins` (on curved regions its cost is per call more
-    than per motion), and each lane gets its rows back.  Returns the lanes' results, in order."""
+    than per motion), and each lane gets its rows back; the joint Newton solves they ask for
+    (:class:`_NewtonRequest`) go to one call of :func:`graspkit._curved_margins.kkt_newton_many` in the
+    same way.  Returns the lanes' results, in order."""
     out: list = [None] * len(lanes)
-    pending: dict[int, np.ndarray] = {}
+    pending: dict[int, Any] = {}
+
+    def send(k: int, value: Any) -> None:
+        try:
+            pending[k] = lanes[k].send(value)
+        except StopIteration as stop:
+            del pending[k]
+            out[k] = stop.value
+
     for k, lane in enumerate(lanes):
         try:
             pending[k] = next(lane)
         except StopIteration as stop:
             out[k] = stop.value
     while pending:
+        # the joint Newton solves the lanes ask for, all at once (kkt_newton_many), until every lane
+        # waits for inner maxima
+        while True:
+            asking = [k for k in pending if isinstance(pending[k], _NewtonRequest)]
+            if not asking:
+                break
+            for k, got in zip(asking, kkt_newton_many([pending[k].problem for k in asking])):
+                send(k, got)
+        if not pending:
+            break
         keys = list(pending)
         G, X = _margins(P, np.vstack([pending[k] for k in keys]), rho)
         row = 0
         for k in keys:
             n = len(pending[k])
-            try:
-                pending[k] = lanes[k].send((G[row:row + n], X[row:row + n]))
-            except StopIteration as stop:
-                del pending[k]
-                out[k] = stop.value
+            send(k, (G[row:row + n], X[row:row + n]))
             row += n
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class _NewtonRequest:
+    """What a lane yields to :func:`_run_lanes` for a joint Newton solve: the arguments ``(u, offsets,
+    active, geoms, codes, mu, ms, rho, kinks)`` of one problem of
+    :func:`graspkit._curved_margins.kkt_newton_many`; the lane is sent its ``(u or None, info)``."""
+
+    problem: tuple
 
 
 def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = (),
@@ -564,8 +589,7 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
             if (act, kinks) in tried:  # the same model as an earlier attempt: the same outcome
                 continue
             tried.append((act, kinks))
-            info: dict = {}
-            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks=kinks, info=info)
+            un, info = yield _NewtonRequest((u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks))
             if un is not None:
                 break
         if un is None:
