@@ -556,7 +556,9 @@ class PatchRows:
         for k, v in cols.items():
             setattr(self, k, np.asarray(v, dtype=float)[which])
         self.torus = torus[which]
+        self.p00, self.p01 = self.p0[:, 0].copy(), self.p0[:, 1].copy()
         self.rows = len(which)
+        self._shaped: dict = {}
 
     @staticmethod
     def _b(v: np.ndarray, ndim: int) -> np.ndarray:
@@ -565,52 +567,58 @@ class PatchRows:
         extra = ndim - v.ndim
         return v.reshape(v.shape[:1] + (1,) * extra + v.shape[1:]) if extra > 0 else v
 
+    def _s(self, name: str, ndim: int) -> np.ndarray:
+        """``_b(self.<name>, ndim)``, kept per name and ``ndim`` (the polish loops call it with the same
+        few shapes many times)."""
+        key = (name, ndim)
+        hit = self._shaped.get(key)
+        if hit is None:
+            hit = self._shaped[key] = self._b(getattr(self, name), ndim)
+        return hit
+
     def frames(self, p: np.ndarray):
         """Points, inward normals and first tangents at parameters ``p`` (M, ..., 2)."""
-        nd = p.ndim
+        nd, s = p.ndim, self._s
         a, b = p[..., 0:1], p[..., 1:2]
         ca, sa = np.cos(a), np.sin(a)
-        tb = self._b(self.tau, nd - 1)[..., None] * b
-        w = np.cos(tb) * self._b(self.X, nd) + np.sin(tb) * self._b(self.Y, nd)
-        A = self._b(self.A, nd)
-        rt = self._b(self.rt, nd - 1)[..., None]
-        pts = (self._b(self.c, nd) + (self._b(self.Rt, nd - 1)[..., None] + rt * ca) * w + (rt * sa) * A
-               + (self._b(self.ell, nd - 1)[..., None] * b) * self._b(self.L, nd))
+        tb = s("tau", nd) * b
+        w = np.cos(tb) * s("X", nd) + np.sin(tb) * s("Y", nd)
+        A = s("A", nd)
+        rt = s("rt", nd)
+        pts = s("c", nd) + (s("Rt", nd) + rt * ca) * w + (rt * sa) * A + (s("ell", nd) * b) * s("L", nd)
         return pts, -(ca * w + sa * A), -sa * w + ca * A
 
     def _B(self, p1: np.ndarray) -> np.ndarray:
-        nd = p1.ndim
-        return 2.0 * (self._b(self.big, nd) + self._b(self.small, nd) * np.cos(p1)) * \
-            (self._b(self.big, nd) + self._b(self.small, nd) * self._b(self.cos00, nd))
+        nd, s = p1.ndim, self._s
+        return 2.0 * (s("big", nd) + s("small", nd) * np.cos(p1)) * (s("big", nd) + s("small", nd) * s("cos00", nd))
 
     def dist2(self, p: np.ndarray) -> np.ndarray:
-        nd = p.ndim - 1
-        d1 = p[..., 0] - self._b(self.p0[:, 0], nd)
-        d2 = p[..., 1] - self._b(self.p0[:, 1], nd)
-        first = (2.0 * self._b(self.tube, nd) * np.sin(0.5 * d1)) ** 2
+        nd, s = p.ndim - 1, self._s
+        d1 = p[..., 0] - s("p00", nd)
+        d2 = p[..., 1] - s("p01", nd)
+        first = (2.0 * s("tube", nd) * np.sin(0.5 * d1)) ** 2
         cyl = first + d2 * d2
         tor = first + 2.0 * self._B(p[..., 0]) * np.sin(0.5 * d2) ** 2
-        return np.where(self._b(self.torus, nd), tor, cyl)
+        return np.where(s("torus", nd), tor, cyl)
 
     def _halfwidth(self, sh, ch, p1):
-        nd = p1.ndim
-        a = self._b(self.tube, nd)
-        P = self._b(self.P, nd)
+        nd, s = p1.ndim, self._s
+        a = s("tube", nd)
+        P = s("P", nd)
         rest = 4.0 * a * a * np.maximum(np.sin(P * sh) * np.sin(P * ch), 0.0)
         tor = 2.0 * np.arcsin(np.minimum(np.sqrt(rest / (2.0 * self._B(p1))), 1.0))
-        return np.where(self._b(self.torus, nd), tor, np.sqrt(rest))
+        return np.where(s("torus", nd), tor, np.sqrt(rest))
 
     def boundary(self, gamma: np.ndarray) -> np.ndarray:
-        nd = gamma.ndim
+        nd, s = gamma.ndim, self._s
         sh, ch = np.sin(0.5 * gamma) ** 2, np.cos(0.5 * gamma) ** 2
-        p1 = self._b(self.p0[:, 0], nd) + self._b(self.P, nd) * np.cos(gamma)
+        p1 = s("p00", nd) + s("P", nd) * np.cos(gamma)
         W = self._halfwidth(sh, ch, p1)
-        return np.stack([p1, self._b(self.p0[:, 1], nd) + np.sign(np.sin(gamma)) * W], axis=-1)
+        return np.stack([p1, s("p01", nd) + np.sign(np.sin(gamma)) * W], axis=-1)
 
     def contains(self, p: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
-        nd = p.ndim - 1
-        return (self.dist2(p) <= self._b(self.rho2, nd) * (1.0 + rtol)) & \
-            (np.abs(p[..., 0] - self._b(self.p0[:, 0], nd)) <= math.pi)
+        nd, s = p.ndim - 1, self._s
+        return (self.dist2(p) <= s("rho2", nd) * (1.0 + rtol)) & (np.abs(p[..., 0] - s("p00", nd)) <= math.pi)
 
 
 _ROWS: dict = {}
