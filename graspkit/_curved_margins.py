@@ -1093,3 +1093,134 @@ def kkt_newton_many(problems, *, iters: int = 12, h: float = 1e-4, tol: float = 
             un = x[:6]
             out[p] = (un / np.linalg.norm(un), info)
     return out
+
+
+# ----------------------------------------------------------------------------- fixed-contact solves side by side
+
+
+def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e-13,
+                            tau_factor: float = 100.0, trials: int = 8) -> np.ndarray:
+    r""":func:`graspkit._barrier.maximize_on_sphere` of several fixed-contact problems at once (the same
+    number of margin terms and wrench dimension): the lanes of
+    :func:`graspkit.robustness._ascend_together` each ask for one at the worst positions of their
+    motion, and on these small problems the cost is per numpy call, not per problem.
+
+    The same method, step for step per problem: the log barrier :math:`t + \tau\sum_j\log s_j(u, t)`
+    (:math:`s_j = a_j^2 - \|B_j^Tu\|^2`, :math:`a_j = c_j^Tu - t`, or :math:`a_j` for a term without
+    friction) maximised on the sphere by Riemannian Newton steps (the Hessian shifted to be negative
+    definite, the backtracking line search on the barrier taking the first of the steps
+    :math:`1, 1/2, 1/4, \dots` that gains enough, ``trials`` of them evaluated in one pass), ``tau``
+    from ``tau0`` to ``tau_min`` times the problem's scale by factors ``tau_factor`` (``tau0`` and
+    ``tau_min`` may be given per problem).  The sums and products are batched, so the points agree with
+    the one-problem solver to rounding (about 1e-16 on the pipe), not bit for bit.  Returns the unit
+    motions (L, w).
+    """
+    L = len(terms_list)
+    c = np.stack([tm.c for tm in terms_list])  # (L, J, w)
+    B = np.stack([tm.B for tm in terms_list])  # (L, J, w, 3)
+    _, J, w = c.shape
+    n = w + 1
+    soc = np.linalg.norm(B, axis=(2, 3)) > 0  # (L, J)
+    g = np.concatenate([c, -np.ones((L, J, 1))], axis=2)  # rows (c_j, -1) in z = (u, t)
+    Bt = np.concatenate([B, np.zeros((L, J, 1, 3))], axis=2)
+    hs = 2 * np.einsum("ljn,ljm->ljnm", g, g) - 2 * np.einsum("ljnk,ljmk->ljnm", Bt, Bt)
+    hess_s = np.where(soc[:, :, None, None], hs, 0.0)
+    S = np.array([tm.scale for tm in terms_list])
+    keep = np.array([np.delete(np.arange(w), j) for j in range(w)])  # the columns of a tangent basis
+    rows = np.arange(L)
+
+    def parts(U, T):
+        """a, y, s of every term at U (L, ..., w), T (L, ...)."""
+        a = np.einsum("ljw,l...w->l...j", c, U) - T[..., None]
+        y = np.einsum("l...w,ljwk->l...jk", U, B)
+        return a, y, np.where(soc.reshape((L,) + (1,) * (U.ndim - 2) + (J,)), a * a - (y * y).sum(axis=-1), a)
+
+    def objective(U, T, tau):
+        """Barrier objective (L, ...), -inf outside its domain."""
+        a, _, s = parts(U, T)
+        ok = (a.min(axis=-1) > 0) & (s.min(axis=-1) > 0)
+        tb = tau.reshape((L,) + (1,) * (T.ndim - 1))
+        return np.where(ok, T + tb * np.log(np.where(ok[..., None], s, 1.0)).sum(axis=-1), -np.inf)
+
+    def derivatives(U, T, tau):
+        a, y, s = parts(U, T)
+        By = np.einsum("ljnk,ljk->ljn", Bt, y)
+        grad_s = np.where(soc[:, :, None], 2 * a[:, :, None] * g - 2 * By, g)
+        dphi = grad_s / s[:, :, None]
+        grad = tau[:, None] * dphi.sum(axis=1)
+        grad[:, w] += 1.0
+        hess = tau[:, None, None] * (np.einsum("lj,ljnm->lnm", 1.0 / s, hess_s) - np.einsum("ljn,ljm->lnm", dphi, dphi))
+        return grad, hess
+
+    def tangent_bases(U):
+        """Orthonormal bases of the complements of the unit rows of U (Householder, as _barrier's): (L, w, w-1)."""
+        k = np.argmax(np.abs(U), axis=1)
+        V = U.copy()
+        V[rows, k] += np.copysign(1.0, U[rows, k])
+        H = np.eye(w)[None] - V[:, :, None] * V[:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
+        return np.take_along_axis(H, keep[k][:, None, :], axis=2)
+
+    def stage(U, T, tau, live, max_iter=60, tol=1e-15):
+        """One barrier weight: Newton steps for the problems ``live`` (the others are evaluated along,
+        at their points, and left there)."""
+        f0 = objective(U, T, tau)  # the objective at (u, t) (then carried over from the accepted trial)
+        live = live.copy()
+        for _ in range(max_iter):
+            if not live.any():
+                break
+            grad, hess = derivatives(U, T, tau)
+            Z = np.zeros((L, n, w))
+            Z[:, :w, :w - 1] = tangent_bases(U)
+            Z[:, w, w - 1] = 1.0
+            lam = (U * grad[:, :w]).sum(axis=1)
+            H = np.einsum("lnk,lnm,lmj->lkj", Z, hess, Z)
+            H[:, :w - 1, :w - 1] -= lam[:, None, None] * np.eye(w - 1)[None]
+            gz = np.einsum("lnk,ln->lk", Z, grad)
+            evals, evecs = np.linalg.eigh(0.5 * (H + H.transpose(0, 2, 1)))
+            shift = np.maximum(0.0, evals.max(axis=1) + 1e-12 * np.maximum(1.0, np.abs(evals).max(axis=1)))
+            # Newton direction for maximisation: (-H + shift) d = g
+            d = np.einsum("lkj,lj->lk", evecs, np.einsum("lkj,lk->lj", evecs, gz) / (shift[:, None] - evals))
+            dec = (gz * d).sum(axis=1)
+            live &= dec > tol * np.maximum(1.0, tau)
+            if not live.any():
+                break
+            searching = live.copy()
+            Un, Tn, fn = U.copy(), T.copy(), f0.copy()
+            first = 0
+            while searching.any():  # backtracking: the first step 2^-k that gains enough, `trials` at a time
+                step = 0.5 ** np.arange(first, first + trials)
+                step = step[step > 1e-20]
+                if not len(step):
+                    break
+                sd = step[None, :, None] * d[:, None, :]  # (L, K, n)
+                uu = U[:, None, :] + np.einsum("lnk,lsk->lsn", Z[:, :w], sd)
+                uu /= np.linalg.norm(uu, axis=2, keepdims=True)
+                tt = T[:, None] + sd[:, :, -1]
+                ff = objective(uu, tt, tau)
+                acc = np.isfinite(ff) & ((ff >= f0[:, None] + 0.25 * step[None] * dec[:, None])
+                                         | ((step[None] < 1e-12) & (ff >= f0[:, None])))
+                got = searching & acc.any(axis=1)
+                j = np.argmax(acc, axis=1)
+                Un[got], Tn[got], fn[got] = uu[got, j[got]], tt[got, j[got]], ff[got, j[got]]
+                searching &= ~got
+                first += trials
+            live &= ~searching  # no acceptable step: the stage ends for that problem
+            U, T, f0 = np.where(live[:, None], Un, U), np.where(live, Tn, T), np.where(live, fn, f0)
+        return U, T
+
+    U = np.array(U0, dtype=float)
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    tau = np.broadcast_to(np.asarray(tau0, dtype=float), (L,)) * S
+    tau_end = np.broadcast_to(np.asarray(tau_min, dtype=float), (L,)) * S
+    T = np.array([float(tm.h(u)) for tm, u in zip(terms_list, U)]) - (J + 1) * tau
+    while True:  # defensive, as _barrier's
+        bad = ~np.isfinite(objective(U, T, np.ones(L)))
+        if not bad.any():
+            break
+        T = np.where(bad, T - S, T)
+    going = np.ones(L, dtype=bool)
+    while going.any():
+        U, T = stage(U, T, tau, going)
+        going &= ~(tau <= tau_end)
+        tau = np.where(going, tau / tau_factor, tau)
+    return U

@@ -129,7 +129,8 @@ import numpy as np
 
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
-from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton_many, make_patch
+from ._curved_margins import (apex_flags, curved_margins, curved_margins_many, kkt_newton_many, make_patch,
+                              maximize_on_sphere_many)
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -417,8 +418,10 @@ def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
     """Run ascents (generators of :func:`_ascent`) side by side: each round, the motions every lane asks
     the inner maxima of go to one call of :func:`_margins` (on curved regions its cost is per call more
     than per motion), and each lane gets its rows back; the joint Newton solves they ask for
-    (:class:`_NewtonRequest`) go to one call of :func:`graspkit._curved_margins.kkt_newton_many` in the
-    same way.  Returns the lanes' results, in order."""
+    (:class:`_NewtonRequest`) go to one call of :func:`graspkit._curved_margins.kkt_newton_many`, and
+    the fixed-contact solves (:class:`_BarrierRequest`) to one call of
+    :func:`graspkit._curved_margins.maximize_on_sphere_many`, in the same way.  Returns the lanes'
+    results, in order."""
     out: list = [None] * len(lanes)
     pending: dict[int, Any] = {}
 
@@ -439,10 +442,25 @@ def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
         # waits for inner maxima
         while True:
             asking = [k for k in pending if isinstance(pending[k], _NewtonRequest)]
+            if asking:
+                for k, got in zip(asking, kkt_newton_many([pending[k].problem for k in asking])):
+                    send(k, got)
+                continue
+            asking = [k for k in pending if isinstance(pending[k], _BarrierRequest)]
             if not asking:
                 break
-            for k, got in zip(asking, kkt_newton_many([pending[k].problem for k in asking])):
-                send(k, got)
+            groups: dict = {}
+            for k in asking:
+                groups.setdefault((pending[k].terms.c.shape, pending[k].terms.B.shape), []).append(k)
+            for ks in groups.values():
+                rqs = [pending[k] for k in ks]
+                if len(rqs) == 1:  # one problem: the one-problem solver itself
+                    got = [maximize_on_sphere(rqs[0].terms, rqs[0].u, **rqs[0].options)[0]]
+                else:
+                    opts = {name: [rq.options.get(name, _BARRIER_DEFAULTS[name]) for rq in rqs] for name in _BARRIER_DEFAULTS}
+                    got = maximize_on_sphere_many([rq.terms for rq in rqs], np.array([rq.u for rq in rqs]), **opts)
+                for k, un in zip(ks, got):
+                    send(k, un)
         if not pending:
             break
         keys = list(pending)
@@ -453,6 +471,23 @@ def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
             send(k, (G[row:row + n], X[row:row + n]))
             row += n
     return out
+
+
+#: The barrier weights of graspkit._barrier.maximize_on_sphere's defaults (a _BarrierRequest's options
+#: override them).
+_BARRIER_DEFAULTS = {"tau0": 1e-2, "tau_min": 1e-13}
+
+
+@dataclass(frozen=True, eq=False)
+class _BarrierRequest:
+    """What a curved-region lane yields to :func:`_run_lanes` for a fixed-contact solve: the margin terms at
+    its worst positions, the start ``u`` and the options of
+    :func:`graspkit._curved_margins.maximize_on_sphere_many` (all lanes asking at once share one call);
+    the lane is sent the motion found."""
+
+    terms: Any
+    u: np.ndarray
+    options: dict
 
 
 @dataclass(frozen=True, eq=False)
@@ -487,8 +522,9 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         if at is not None:
             at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
-        if loose:
-            un, _ = maximize_on_sphere(terms, u, tau_min=1.5 * _LOOSE_TAU_MIN)  # (1.5: rounding of the weights)
+        if curved:  # the lanes' fixed-contact solves side by side (see _run_lanes)
+            # (the loose solve's tau_min: 1.5 x, for the rounding of the weights)
+            un = yield _BarrierRequest(terms, u, dict(tau_min=1.5 * _LOOSE_TAU_MIN) if loose else {})
         else:
             un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
@@ -496,7 +532,7 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
         vn = float(Gn.min())
         if loose and not vn - val > _NEWTON_GAIN * P.scale:
             # no early Newton step from here: the remaining barrier stages, as the alternation needs them
-            un, _ = maximize_on_sphere(terms, un, tau0=_LOOSE_TAU_MIN / _LOOSE_NEXT)
+            un = yield _BarrierRequest(terms, un, dict(tau0=_LOOSE_TAU_MIN / _LOOSE_NEXT))
             Gn, Xn = yield un[None]
             vn = float(Gn.min())
         loose = False

@@ -8,6 +8,7 @@ certification), settled (the fixed-contact problem at the new worst positions ha
 with the 1e-3 band of active contacts tried first: the 1e-6 band's model (fewer contacts) does not fit.
 """
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -22,12 +23,21 @@ RHO = 3.0
 Z3 = 0.1403208023235903
 
 
+MIRROR = np.array([-1, 1, 1, 1, -1, -1])  # the pipe's symmetry x -> -x on u = [eps; phi] (eps polar, phi axial)
+
+
 @pytest.fixture(scope="module")
 def pipe():
+    """The problem and zeta*(3), its motion taken as the image with eps_x < 0: the optimum and its mirror
+    image have the same value, and which one Algorithm 1 returns is decided by rounding (the lanes
+    ending on them agree to ~1e-16); the perturbed starts below were chosen about this image (from
+    about the other one, the start (1e-2, 3) ends where the Newton step finds no KKT point)."""
     g = load_grasp_file(PIPE)
     grasp, regs = rb._resolve(g, None)
     P = rb._problem(grasp, regs, 1.0, RHO)
     z = rb.zeta_star(g, RHO)
+    if z.motion[0] > 0:
+        z = dataclasses.replace(z, motion=z.motion * MIRROR)
     return P, z
 
 
