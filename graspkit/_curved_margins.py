@@ -342,18 +342,55 @@ def _values_at(patch: CurvedPatch, eps, phi, p, code, mu, ms) -> np.ndarray:
     return zeta_values(eps, phi, pts, nrm, code, mu, ms)
 
 
+def _polish_together(patch, eps, phi, code, mu, ms, loops: list) -> list:
+    """Run polish loops (generators of :func:`_zoom_steps`, :func:`_newton_smooth_steps`,
+    :func:`_newton_kink_steps` on the same rows) side by side: each round the parameters every loop asks
+    about, ``("values", p)`` (zeta at p (M, K, 2)) or ``("frames", p)`` (points, normals, tangents), go to
+    one surface evaluation (and one of zeta), each loop getting its own columns back -- the same
+    arithmetic per point as separate calls, in fewer numpy calls.  Returns the loops' results."""
+    out: list = [None] * len(loops)
+    asks: dict = {}
+
+    def send(k, value):
+        try:
+            asks[k] = loops[k].send(value)
+        except StopIteration as stop:
+            del asks[k]
+            out[k] = stop.value
+
+    for k in range(len(loops)):
+        send(k, None)
+    while asks:
+        keys = sorted(asks, key=lambda k: asks[k][0] != "values")  # the zeta requests first
+        ps = [asks[k][1] for k in keys]
+        pts, nrm, o = patch.frames(ps[0] if len(ps) == 1 else np.concatenate(ps, axis=1))
+        nv = sum(p.shape[1] for k, p in zip(keys, ps) if asks[k][0] == "values")
+        V = zeta_values(eps, phi, pts[:, :nv], nrm[:, :nv], code, mu, ms) if nv else None
+        at = 0
+        for k, p in zip(keys, ps):
+            K = p.shape[1]
+            send(k, V[:, at:at + K] if asks[k][0] == "values" else (pts[:, at:at + K], nrm[:, at:at + K], o[:, at:at + K]))
+            at += K
+    return out
+
+
 def _zoom(patch: CurvedPatch, eps, phi, lo, hi, code, mu, ms, rounds: int, points: int = 17):
     """Maximum of zeta on the boundary for gamma in [lo, hi] (M,) by zooming grids: each round
     evaluates ``points`` equally spaced values and keeps the two cells about the best one (for a
     unimodal function the maximiser stays inside); the bracket shrinks by (points - 1) / 2 a round.
     Unlike a Newton iteration it needs no smoothness (the maximum may sit at a kink of the friction
     cone, as C1's does on the pipe of paper 003)."""
+    return _polish_together(patch, eps, phi, code, mu, ms, [_zoom_steps(patch, lo, hi, rounds, points)])[0]
+
+
+def _zoom_steps(patch, lo, hi, rounds: int, points: int = 17):
+    """:func:`_zoom` as a loop of :func:`_polish_together`."""
     t = np.linspace(0.0, 1.0, points)
     best_v = np.full(len(lo), -np.inf)
     best_g = lo.copy()
     for _ in range(rounds):
         g = lo[:, None] + (hi - lo)[:, None] * t[None, :]
-        V = _values_at(patch, eps, phi, patch.boundary(g), code, mu, ms)
+        V = yield ("values", patch.boundary(g))
         j = np.argmax(V, axis=1)
         rows = np.arange(len(lo))
         v = V[rows, j]
@@ -386,15 +423,20 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
                    group: int | None = None):
     """Safeguarded Newton ascent of zeta from parameters p (M, 2), inside the region (``patch`` a
     :class:`CurvedPatch` or :class:`PatchRows`; ``group``: see :func:`_still_live`)."""
+    return _polish_together(patch, eps, phi, code, mu, ms, [_newton_smooth_steps(patch, p, iters, h, group)])[0]
+
+
+def _newton_smooth_steps(patch, p, iters: int, h: float = 1e-5, group: int | None = None):
+    """:func:`_newton_smooth` as a loop of :func:`_polish_together`."""
     S, S3 = _row_scale(patch)
     M = len(p)
-    f0 = _values_at(patch, eps, phi, p[:, None, :], code, mu, ms)[:, 0]
+    f0 = (yield ("values", p[:, None, :]))[:, 0]
     radius = np.full(M, 0.25)
     fails = np.zeros(M, dtype=int)
     live = np.ones(M, dtype=bool)
     for _ in range(iters):
         st = p[:, None, :] + h * _STENCIL[None] * S3
-        F = _values_at(patch, eps, phi, st, code, mu, ms)
+        F = yield ("values", st)
         g = np.stack([F[:, 1] - F[:, 2], F[:, 3] - F[:, 4]], axis=-1) / (2 * h)
         H11 = (F[:, 1] - 2 * F[:, 0] + F[:, 2]) / h**2
         H22 = (F[:, 3] - 2 * F[:, 0] + F[:, 4]) / h**2
@@ -409,7 +451,7 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
         cap = np.where(nd, np.minimum(1.0, radius / np.maximum(nz, 1e-300)), radius / np.maximum(nz, 1e-300))
         dz = dz * cap[:, None]
         trial = p[:, None, :] + (dz[:, None, :] * np.array([1.0, 0.25, 0.0625])[None, :, None]) * S3
-        Ft = _values_at(patch, eps, phi, trial, code, mu, ms)
+        Ft = yield ("values", trial)
         Ft = np.where(patch.contains(trial), Ft, -np.inf)
         j = np.argmax(Ft, axis=1)
         fb = Ft[np.arange(M), j]
@@ -430,13 +472,18 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
 def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6, group: int | None = None):
     """Newton for n(p) x delta(p) = 0 (tangential movement zero), from p (M, 2) (``group``: see
     :func:`_still_live`)."""
+    return _polish_together(patch, eps, phi, 0, 0.0, 0.0, [_newton_kink_steps(patch, eps, phi, p, iters, h, group)])[0]
+
+
+def _newton_kink_steps(patch, eps, phi, p, iters: int, h: float = 1e-6, group: int | None = None):
+    """:func:`_newton_kink` as a loop of :func:`_polish_together`."""
     S, S3 = _row_scale(patch)
     st = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
     e, f = eps[:, None, :], phi[:, None, :]
     live = np.ones(len(p), dtype=bool)
     for _ in range(iters):
         q = p[:, None, :] + h * st[None] * S3
-        pts, nrm, o = patch.frames(q)
+        pts, nrm, o = yield ("frames", q)
         d = e + _cross(f, pts)
         t = _cross(nrm, o)
         T = np.stack([_dot(d, o), _dot(d, t)], axis=-1)  # (M, 3, 2)
@@ -668,10 +715,11 @@ def curved_margins_many(patches, codes, mus, mss, u: np.ndarray, *, zoom_rounds:
     mu_r = np.asarray(mus, dtype=float)[which]
     ms_r = np.asarray(mss, dtype=float)[which]
     gb, hs = np.concatenate(gb), np.concatenate(hs)
-    vg, pg = _zoom(R, E2, F2, gb - hs, gb + hs, code_r, mu_r, ms_r, zoom_rounds)
     p_start = np.concatenate(ps)
-    vn, pn = _newton_smooth(R, E2, F2, p_start, code_r, mu_r, ms_r, newton_iters, group=2)
-    pk = _newton_kink(R, E2, F2, p_start, kink_iters, group=2)
+    # the boundary zoom, the smooth Newton ascent and the zero-slip Newton side by side
+    (vg, pg), (vn, pn), pk = _polish_together(R, E2, F2, code_r, mu_r, ms_r, [
+        _zoom_steps(R, gb - hs, gb + hs, zoom_rounds), _newton_smooth_steps(R, p_start, newton_iters, group=2),
+        _newton_kink_steps(R, E2, F2, p_start, kink_iters, group=2)])
     vk = _values_at(R, E2, F2, pk[:, None, :], code_r, mu_r, ms_r)[:, 0]
     vk = np.where(R.contains(pk) & np.isfinite(vk) & (code_r != 0), vk, -np.inf)
     # candidates per (contact, motion), in the order of curved_margins (ties go to the first)
