@@ -76,9 +76,12 @@ conditions in ``u`` and the worst positions (a hard contact at the apex of its c
 subgradient), and the result is kept only if the exact inner maximisation confirms the gain.  The
 optimal motions of earlier runs on the same problem (other radii: Algorithms 2-3) are polished again
 as extra starts (continuation in :math:`\rho`).  All the starts ascend side by side
-(:func:`_ascend_together`: every round one call of the inner maximisation for all of them; a lane
-stops on a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it
-to another lane's value), with the same steps as one ascent after another.
+(:func:`_ascend_together`: every round one call of the inner maximisation for all of them, and one
+batched call each of the fixed-contact solves and of the Newton solves they ask for; a lane stops on
+a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it to another
+lane's value), with the same steps as one ascent after another (to rounding).  The first fixed-contact
+solve of an ascent stops at a loose barrier weight when the Newton step follows it
+(``_LOOSE_TAU_MIN``), and the later ones start at a small weight, as on planar faces.
 
 Frames and units
 ----------------
@@ -384,8 +387,10 @@ _LADDER = (1.04, 1.02, 1.01, 1.005)
 #: and down to the default 1e-13, the stages of the full solve).
 _LOOSE_TAU_MIN = 1e-6
 _LOOSE_NEXT = 100.0
-#: Planar faces: the fixed-contact barrier solves after the first of an ascent start from a point near
-#: the previous optimum, so their barrier weight starts at this (relative) value instead of 1e-2.
+#: The fixed-contact barrier solves after the first of an ascent start from a point near the previous
+#: optimum, so their barrier weight starts at this (relative) value instead of 1e-2 (planar faces; on
+#: curved regions too, where on the pipe it leaves the values as they were to 5e-15 and saves 3 of the 7
+#: stages of every alternation after the first: the check run of the direct rho^s alternates most).
 _WARM_TAU0 = 1e-6
 #: Planar faces: the screening of the sphere sample only ranks the candidates (the local solver
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
@@ -518,13 +523,17 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
     loose = curved  # curved regions: the first solve stops early when the early Newton step follows it
+    warm_curved = False
     for _ in range(max_iter):
         if at is not None:
             at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         if curved:  # the lanes' fixed-contact solves side by side (see _run_lanes)
-            # (the loose solve's tau_min: 1.5 x, for the rounding of the weights)
-            un = yield _BarrierRequest(terms, u, dict(tau_min=1.5 * _LOOSE_TAU_MIN) if loose else {})
+            # (the loose solve's tau_min: 1.5 x, for the rounding of the weights; the later solves start
+            # near the last optimum, at the small weight, as on planar faces)
+            un = yield _BarrierRequest(terms, u, dict(tau_min=1.5 * _LOOSE_TAU_MIN) if loose else
+                                       dict(tau0=_WARM_TAU0) if warm_curved else {})
+            warm_curved = True
         else:
             un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
