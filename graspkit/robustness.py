@@ -389,8 +389,9 @@ _LOOSE_TAU_MIN = 1e-6
 _LOOSE_NEXT = 100.0
 #: The fixed-contact barrier solves after the first of an ascent start from a point near the previous
 #: optimum, so their barrier weight starts at this (relative) value instead of 1e-2 (planar faces; on
-#: curved regions too, where on the pipe it leaves the values as they were to 5e-15 and saves 3 of the 7
-#: stages of every alternation after the first: the check run of the direct rho^s alternates most).
+#: curved regions too, where on the pipe it leaves the values as they were to 5e-15 and skips 2 of the 7
+#: stages, the ones far from the optimum, of every alternation after the first: the check run of the
+#: direct rho^s alternates most).
 _WARM_TAU0 = 1e-6
 #: Planar faces: the screening of the sphere sample only ranks the candidates (the local solver
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
