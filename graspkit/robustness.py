@@ -885,8 +885,7 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     that of screening all (on the wedge the first chunk, 64 of the 1,700 candidates, decides; about 30
     have a bound above the last choice)."""
     if P.curved and rho > 0.0:
-        G, _ = _margins(P, U, rho, accurate=False)
-        return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
+        return _screen_curved(P, U, rho, n_polish, chunk)
     D = _face_data(P)
     ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
     by_bound = np.argsort(-ub, kind="stable")
@@ -896,6 +895,45 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
         take = by_bound[done:done + chunk]
         G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
         h[take] = G.min(axis=1)
+        done += len(take)
+        chosen = _distinct_best(U, h, by_bound[:done], n_polish)
+        if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
+            return chosen
+        chunk *= 2
+
+
+def _screen_curved(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
+    r""":func:`_screen` with curved regions: the choice of screening every candidate on every contact
+    (grid maxima on the curved regions, as ``_margins(..., accurate=False)``), with one curved contact
+    -- the one least often the minimum on the first ``chunk`` candidates -- screened only where it can
+    matter: the other contacts give the bound :math:`\min_{i\ne k} g_i \ge h`, and the candidates are
+    completed in decreasing order of it, a chunk at a time, until the last chosen value exceeds the bound
+    of every candidate left, which then comes after it in the order (as on planar faces; on the pipe
+    10-50% of the candidates are completed)."""
+    curved = P.curved
+    planar = tuple(i for i in range(len(P.r0)) if i not in curved)
+
+    def grid(i, V):
+        return curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), V, accurate=False)[0]
+
+    if len(U) <= chunk or not curved:
+        G, _ = _margins(P, U, rho, accurate=False)
+        return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
+    head = U[:chunk]
+    Gh, _ = _margins(P, head, rho, accurate=False)
+    k = curved[int(np.argmin(np.bincount(Gh[:, list(curved)].argmin(axis=1), minlength=len(curved))))]
+    bounds = [grid(i, U) for i in curved if i != k]
+    if planar:
+        bounds.append(_faces.margins(_face_data(P, planar), U, rho, 48, 16)[0].min(axis=1))
+    if not bounds:
+        return _distinct_best(U, grid(k, U), np.arange(len(U)), n_polish)
+    ub = np.min(bounds, axis=0)
+    by_bound = np.argsort(-ub, kind="stable")
+    h = np.full(len(U), -np.inf)
+    done = 0
+    while True:
+        take = by_bound[done:done + chunk]
+        h[take] = np.minimum(ub[take], grid(k, U[take]))
         done += len(take)
         chosen = _distinct_best(U, h, by_bound[:done], n_polish)
         if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
@@ -1266,6 +1304,8 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
 
     rho_U = rho_upper(P.regions)
     fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+    # the nominal seed of Algorithm 1 (the check below) is this same solve's motion (see _zeta)
+    P.seeds.setdefault("nominal", fc0.motion[None])
     if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
         return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
     try:

@@ -128,3 +128,19 @@ def test_kkt_newton_many_is_kkt_newton_alone(pipe):
         assert abs(float(G.min()) - info["t"]) <= 1e-8 * P.scale
     assert found >= 3
     assert all(un is None for (un, _), pr in zip(got, problems) if pr[2] == (0,) and pr[7] == 3.0)
+
+
+@pytest.mark.parametrize("kappa", [1.0, 2.0, 3.0])
+def test_screen_completes_one_contact_only_where_it_can_matter(pipe, kappa):
+    """The curved screening (robustness._screen_curved: one contact screened only on the candidates whose
+    bound from the other contacts can still rank) chooses the starts that screening every candidate on
+    every contact chooses, on the pipe's sample at radii from 0.3 to 3 (including the narrow basin
+    near rho^s)."""
+    for rho in (0.3, 1.0, 1.5, 1.886, 2.5, 3.0):
+        grasp, regs = rb._resolve(pipe, None)
+        P = rb._problem(grasp, regs, kappa, rho)
+        U = np.vstack([rb._sphere_sample(1500, np.random.default_rng(20050404)),
+                       rb._sphere_sample(200, np.random.default_rng(0)), rb._axis_seeds(P, rho)])
+        G, _ = rb._margins(P, U, rho, accurate=False)
+        full = rb._distinct_best(U, G.min(axis=1), np.arange(len(U)), 4)
+        assert rb._screen(P, U, rho, 4) == full
