@@ -877,7 +877,8 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
     :math:`h = \min_i g_i` of a screening inner maximisation.
 
-    Curved regions: ``h`` of every candidate on the patches' grids.  Planar faces: a coarser circle
+    Curved regions: ``h`` on the patches' grids (:func:`_screen_curved`: one contact only where it can
+    matter, the same choice).  Planar faces: a coarser circle
     search than the local solver's, and only where it can matter: the candidates are screened in
     decreasing order of the closed-form bound :math:`\min_i \bar g_i \ge h`
     (:func:`graspkit._alg1_planar.margin_upper_bounds`), a chunk at a time, until the last chosen value
