@@ -79,9 +79,8 @@ as extra starts (continuation in :math:`\rho`).  All the starts ascend side by s
 (:func:`_ascend_together`: every round one call of the inner maximisation for all of them, and one
 batched call each of the fixed-contact solves and of the Newton solves they ask for; a lane stops on
 a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it to another
-lane's value), with the same steps as one ascent after another (to rounding).  The first fixed-contact
-solve of an ascent stops at a loose barrier weight when the Newton step follows it
-(``_LOOSE_TAU_MIN``), and the later ones start at a small weight, as on planar faces.
+lane's value), with the same steps as one ascent after another (to rounding).  The fixed-contact
+solves after the first of an ascent start at a small barrier weight, as on planar faces.
 
 Frames and units
 ----------------
@@ -379,14 +378,6 @@ _CRAWL_GAIN_PLANAR = 1e-10
 #: the radii rho * f, f in _LADDER (the optimum near rho^s sits in a narrow basin, see Scope).
 _LADDER_BAND = 1e-4
 _LADDER = (1.04, 1.02, 1.01, 1.005)
-#: Curved regions: the first fixed-contact barrier solve of an ascent stops after its stage at this
-#: (relative) barrier weight when the early Newton step follows it (its gain exceeds _NEWTON_GAIN): the
-#: joint Newton step converges from there as from the full solve (its point is within about 2 J tau of
-#: the fixed-contact optimum's value), and the last four of its seven stages cost nearly half of it.  Else
-#: the solve goes on from there with the remaining stages (barrier weight _LOOSE_TAU_MIN / _LOOSE_NEXT
-#: and down to the default 1e-13, the stages of the full solve).
-_LOOSE_TAU_MIN = 1e-6
-_LOOSE_NEXT = 100.0
 #: The fixed-contact barrier solves after the first of an ascent start from a point near the previous
 #: optimum, so their barrier weight starts at this (relative) value instead of 1e-2 (planar faces; on
 #: curved regions too, where on the pipe it leaves the values as they were to 5e-15 and skips 2 of the 7
@@ -523,29 +514,19 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     early_left = _EARLY_NEWTON
     last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
-    loose = curved  # curved regions: the first solve stops early when the early Newton step follows it
-    warm_curved = False
+    warm_curved = False  # curved regions: the same, in the lanes' batched solves
     for _ in range(max_iter):
         if at is not None:
             at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
         if curved:  # the lanes' fixed-contact solves side by side (see _run_lanes)
-            # (the loose solve's tau_min: 1.5 x, for the rounding of the weights; the later solves start
-            # near the last optimum, at the small weight, as on planar faces)
-            un = yield _BarrierRequest(terms, u, dict(tau_min=1.5 * _LOOSE_TAU_MIN) if loose else
-                                       dict(tau0=_WARM_TAU0) if warm_curved else {})
+            un = yield _BarrierRequest(terms, u, dict(tau0=_WARM_TAU0) if warm_curved else {})
             warm_curved = True
         else:
             un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
         Gn, Xn = yield un[None]
         vn = float(Gn.min())
-        if loose and not vn - val > _NEWTON_GAIN * P.scale:
-            # no early Newton step from here: the remaining barrier stages, as the alternation needs them
-            un = yield _BarrierRequest(terms, un, dict(tau0=_LOOSE_TAU_MIN / _LOOSE_NEXT))
-            Gn, Xn = yield un[None]
-            vn = float(Gn.min())
-        loose = False
         if any(float(np.linalg.norm(un - k)) < 1e-6 for k in known):
             if vn > val:
                 u, val, G, X = un, vn, Gn, Xn

@@ -15,7 +15,9 @@ from graspkit._barrier import maximize_on_sphere
 from graspkit.spec import load_grasp_file
 
 PIPE = Path(__file__).resolve().parent.parent / "examples" / "pipe.yaml"
-Z3 = 0.1403208023235903  # zeta*(3) of the pipe (tests/test_robustness_pipe.py, tests/test_curved_newton_steps.py)
+# the pipe's symmetry x -> -x on u = [eps; phi] (eps polar, phi axial): zeta*(3)'s optimum and its mirror
+# image have the same value, and which one Algorithm 1 returns is decided by rounding
+MIRROR = np.array([-1, 1, 1, 1, -1, -1])
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +55,7 @@ def test_barrier_many_is_the_one_problem_solver(pipe, rho, opts):
     assert np.abs(got - one).max() <= 1e-10
     assert np.allclose(np.linalg.norm(got, axis=1), 1.0, atol=1e-14)
     if opts:
-        return  # a loose or a continued solve: compared with the one-problem solver only
+        return  # a solve stopped early or continued: compared with the one-problem solver only
     rng = np.random.default_rng(7)
     for tm, u in zip(terms, got):
         h0 = float(tm.h(u))
@@ -77,34 +79,18 @@ def test_barrier_many_weights_per_problem(pipe):
         assert np.abs(got[k] - one).max() <= 1e-10
 
 
-def test_loose_first_solve_leads_newton_to_the_optimum(pipe):
-    """From the first fixed-contact solve stopped after its stage at 1e-6 (what an ascent does when the
-    early Newton step follows it, see robustness._LOOSE_TAU_MIN), the joint Newton step still lands on
-    zeta*(3) to rounding, settled, from starts near the optimum."""
-    z = rb.zeta_star(pipe, 3.0)
-    P = _problem(pipe, 3.0)
-    for k in range(3):
-        u = z.motion + 3e-3 * np.random.default_rng(k).standard_normal(6)
-        u /= np.linalg.norm(u)
-        G, X = rb._margins(P, u[None], 3.0)
-        u1, _ = maximize_on_sphere(_terms_at(P, X[0]), u, tau_min=1.5 * rb._LOOSE_TAU_MIN)
-        G, X = rb._margins(P, u1[None], 3.0)
-        got = rb._newton_step(P, u1, float(G.min()), G[0], X[0], 3.0)
-        assert got is not None and got[4]
-        assert abs(got[1] - Z3) <= 1e-13
-
-
 def test_kkt_newton_many_is_kkt_newton_alone(pipe):
     """Problems of two models and two radii (and one whose model does not fit: None) in one call: each
     result is bit for bit what kkt_newton returns on it alone, and a motion returned is attained: the
     exact inner maximisation at it gives the KKT value t (to the finite-difference accuracy)."""
     problems, checks = [], []
-    z = rb.zeta_star(pipe, 3.0)
+    motion = rb.zeta_star(pipe, 3.0).motion
+    motion = motion if motion[0] > 0 else motion * MIRROR  # the image the starts were chosen about
     for rho in (3.0, 1.886):
         P = _problem(pipe, rho)
         geoms = [("curved", rb._patch(P, i, rho)) for i in range(3)]
         for k in range(3):
-            u = z.motion + 3e-3 * np.random.default_rng(k).standard_normal(6)
+            u = motion + 3e-3 * np.random.default_rng(k).standard_normal(6)
             u /= np.linalg.norm(u)
             G, X = rb._margins(P, u[None], rho)
             u1, _ = maximize_on_sphere(_terms_at(P, X[0]), u)
