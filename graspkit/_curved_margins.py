@@ -65,7 +65,7 @@ import numpy as np
 from .errors import SpecError
 
 __all__ = ["CurvedPatch", "PatchRows", "make_patch", "zeta_values", "curved_margins", "curved_margins_many",
-           "zeta_grad_u", "apex_flags", "kkt_newton"]
+           "zeta_grad_u", "apex_flags", "kkt_newton", "kkt_newton_many"]
 
 
 
@@ -342,18 +342,55 @@ def _values_at(patch: CurvedPatch, eps, phi, p, code, mu, ms) -> np.ndarray:
     return zeta_values(eps, phi, pts, nrm, code, mu, ms)
 
 
+def _polish_together(patch, eps, phi, code, mu, ms, loops: list) -> list:
+    """Run polish loops (generators of :func:`_zoom_steps`, :func:`_newton_smooth_steps`,
+    :func:`_newton_kink_steps` on the same rows) side by side: each round the parameters every loop asks
+    about, ``("values", p)`` (zeta at p (M, K, 2)) or ``("frames", p)`` (points, normals, tangents), go to
+    one surface evaluation (and one of zeta), each loop getting its own columns back -- the same
+    arithmetic per point as separate calls, in fewer numpy calls.  Returns the loops' results."""
+    out: list = [None] * len(loops)
+    asks: dict = {}
+
+    def send(k, value):
+        try:
+            asks[k] = loops[k].send(value)
+        except StopIteration as stop:
+            del asks[k]
+            out[k] = stop.value
+
+    for k in range(len(loops)):
+        send(k, None)
+    while asks:
+        keys = sorted(asks, key=lambda k: asks[k][0] != "values")  # the zeta requests first
+        ps = [asks[k][1] for k in keys]
+        pts, nrm, o = patch.frames(ps[0] if len(ps) == 1 else np.concatenate(ps, axis=1))
+        nv = sum(p.shape[1] for k, p in zip(keys, ps) if asks[k][0] == "values")
+        V = zeta_values(eps, phi, pts[:, :nv], nrm[:, :nv], code, mu, ms) if nv else None
+        at = 0
+        for k, p in zip(keys, ps):
+            K = p.shape[1]
+            send(k, V[:, at:at + K] if asks[k][0] == "values" else (pts[:, at:at + K], nrm[:, at:at + K], o[:, at:at + K]))
+            at += K
+    return out
+
+
 def _zoom(patch: CurvedPatch, eps, phi, lo, hi, code, mu, ms, rounds: int, points: int = 17):
     """Maximum of zeta on the boundary for gamma in [lo, hi] (M,) by zooming grids: each round
     evaluates ``points`` equally spaced values and keeps the two cells about the best one (for a
     unimodal function the maximiser stays inside); the bracket shrinks by (points - 1) / 2 a round.
     Unlike a Newton iteration it needs no smoothness (the maximum may sit at a kink of the friction
     cone, as C1's does on the pipe of paper 003)."""
+    return _polish_together(patch, eps, phi, code, mu, ms, [_zoom_steps(patch, lo, hi, rounds, points)])[0]
+
+
+def _zoom_steps(patch, lo, hi, rounds: int, points: int = 17):
+    """:func:`_zoom` as a loop of :func:`_polish_together`."""
     t = np.linspace(0.0, 1.0, points)
     best_v = np.full(len(lo), -np.inf)
     best_g = lo.copy()
     for _ in range(rounds):
         g = lo[:, None] + (hi - lo)[:, None] * t[None, :]
-        V = _values_at(patch, eps, phi, patch.boundary(g), code, mu, ms)
+        V = yield ("values", patch.boundary(g))
         j = np.argmax(V, axis=1)
         rows = np.arange(len(lo))
         v = V[rows, j]
@@ -386,15 +423,20 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
                    group: int | None = None):
     """Safeguarded Newton ascent of zeta from parameters p (M, 2), inside the region (``patch`` a
     :class:`CurvedPatch` or :class:`PatchRows`; ``group``: see :func:`_still_live`)."""
+    return _polish_together(patch, eps, phi, code, mu, ms, [_newton_smooth_steps(patch, p, iters, h, group)])[0]
+
+
+def _newton_smooth_steps(patch, p, iters: int, h: float = 1e-5, group: int | None = None):
+    """:func:`_newton_smooth` as a loop of :func:`_polish_together`."""
     S, S3 = _row_scale(patch)
     M = len(p)
-    f0 = _values_at(patch, eps, phi, p[:, None, :], code, mu, ms)[:, 0]
+    f0 = (yield ("values", p[:, None, :]))[:, 0]
     radius = np.full(M, 0.25)
     fails = np.zeros(M, dtype=int)
     live = np.ones(M, dtype=bool)
     for _ in range(iters):
         st = p[:, None, :] + h * _STENCIL[None] * S3
-        F = _values_at(patch, eps, phi, st, code, mu, ms)
+        F = yield ("values", st)
         g = np.stack([F[:, 1] - F[:, 2], F[:, 3] - F[:, 4]], axis=-1) / (2 * h)
         H11 = (F[:, 1] - 2 * F[:, 0] + F[:, 2]) / h**2
         H22 = (F[:, 3] - 2 * F[:, 0] + F[:, 4]) / h**2
@@ -409,7 +451,7 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
         cap = np.where(nd, np.minimum(1.0, radius / np.maximum(nz, 1e-300)), radius / np.maximum(nz, 1e-300))
         dz = dz * cap[:, None]
         trial = p[:, None, :] + (dz[:, None, :] * np.array([1.0, 0.25, 0.0625])[None, :, None]) * S3
-        Ft = _values_at(patch, eps, phi, trial, code, mu, ms)
+        Ft = yield ("values", trial)
         Ft = np.where(patch.contains(trial), Ft, -np.inf)
         j = np.argmax(Ft, axis=1)
         fb = Ft[np.arange(M), j]
@@ -430,13 +472,18 @@ def _newton_smooth(patch: CurvedPatch, eps, phi, p, code, mu, ms, iters: int, h:
 def _newton_kink(patch: CurvedPatch, eps, phi, p, iters: int, h: float = 1e-6, group: int | None = None):
     """Newton for n(p) x delta(p) = 0 (tangential movement zero), from p (M, 2) (``group``: see
     :func:`_still_live`)."""
+    return _polish_together(patch, eps, phi, 0, 0.0, 0.0, [_newton_kink_steps(patch, eps, phi, p, iters, h, group)])[0]
+
+
+def _newton_kink_steps(patch, eps, phi, p, iters: int, h: float = 1e-6, group: int | None = None):
+    """:func:`_newton_kink` as a loop of :func:`_polish_together`."""
     S, S3 = _row_scale(patch)
     st = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
     e, f = eps[:, None, :], phi[:, None, :]
     live = np.ones(len(p), dtype=bool)
     for _ in range(iters):
         q = p[:, None, :] + h * st[None] * S3
-        pts, nrm, o = patch.frames(q)
+        pts, nrm, o = yield ("frames", q)
         d = e + _cross(f, pts)
         t = _cross(nrm, o)
         T = np.stack([_dot(d, o), _dot(d, t)], axis=-1)  # (M, 3, 2)
@@ -556,7 +603,9 @@ class PatchRows:
         for k, v in cols.items():
             setattr(self, k, np.asarray(v, dtype=float)[which])
         self.torus = torus[which]
+        self.p00, self.p01 = self.p0[:, 0].copy(), self.p0[:, 1].copy()
         self.rows = len(which)
+        self._shaped: dict = {}
 
     @staticmethod
     def _b(v: np.ndarray, ndim: int) -> np.ndarray:
@@ -565,52 +614,58 @@ class PatchRows:
         extra = ndim - v.ndim
         return v.reshape(v.shape[:1] + (1,) * extra + v.shape[1:]) if extra > 0 else v
 
+    def _s(self, name: str, ndim: int) -> np.ndarray:
+        """``_b(self.<name>, ndim)``, kept per name and ``ndim`` (the polish loops call it with the same
+        few shapes many times)."""
+        key = (name, ndim)
+        hit = self._shaped.get(key)
+        if hit is None:
+            hit = self._shaped[key] = self._b(getattr(self, name), ndim)
+        return hit
+
     def frames(self, p: np.ndarray):
         """Points, inward normals and first tangents at parameters ``p`` (M, ..., 2)."""
-        nd = p.ndim
+        nd, s = p.ndim, self._s
         a, b = p[..., 0:1], p[..., 1:2]
         ca, sa = np.cos(a), np.sin(a)
-        tb = self._b(self.tau, nd - 1)[..., None] * b
-        w = np.cos(tb) * self._b(self.X, nd) + np.sin(tb) * self._b(self.Y, nd)
-        A = self._b(self.A, nd)
-        rt = self._b(self.rt, nd - 1)[..., None]
-        pts = (self._b(self.c, nd) + (self._b(self.Rt, nd - 1)[..., None] + rt * ca) * w + (rt * sa) * A
-               + (self._b(self.ell, nd - 1)[..., None] * b) * self._b(self.L, nd))
+        tb = s("tau", nd) * b
+        w = np.cos(tb) * s("X", nd) + np.sin(tb) * s("Y", nd)
+        A = s("A", nd)
+        rt = s("rt", nd)
+        pts = s("c", nd) + (s("Rt", nd) + rt * ca) * w + (rt * sa) * A + (s("ell", nd) * b) * s("L", nd)
         return pts, -(ca * w + sa * A), -sa * w + ca * A
 
     def _B(self, p1: np.ndarray) -> np.ndarray:
-        nd = p1.ndim
-        return 2.0 * (self._b(self.big, nd) + self._b(self.small, nd) * np.cos(p1)) * \
-            (self._b(self.big, nd) + self._b(self.small, nd) * self._b(self.cos00, nd))
+        nd, s = p1.ndim, self._s
+        return 2.0 * (s("big", nd) + s("small", nd) * np.cos(p1)) * (s("big", nd) + s("small", nd) * s("cos00", nd))
 
     def dist2(self, p: np.ndarray) -> np.ndarray:
-        nd = p.ndim - 1
-        d1 = p[..., 0] - self._b(self.p0[:, 0], nd)
-        d2 = p[..., 1] - self._b(self.p0[:, 1], nd)
-        first = (2.0 * self._b(self.tube, nd) * np.sin(0.5 * d1)) ** 2
+        nd, s = p.ndim - 1, self._s
+        d1 = p[..., 0] - s("p00", nd)
+        d2 = p[..., 1] - s("p01", nd)
+        first = (2.0 * s("tube", nd) * np.sin(0.5 * d1)) ** 2
         cyl = first + d2 * d2
         tor = first + 2.0 * self._B(p[..., 0]) * np.sin(0.5 * d2) ** 2
-        return np.where(self._b(self.torus, nd), tor, cyl)
+        return np.where(s("torus", nd), tor, cyl)
 
     def _halfwidth(self, sh, ch, p1):
-        nd = p1.ndim
-        a = self._b(self.tube, nd)
-        P = self._b(self.P, nd)
+        nd, s = p1.ndim, self._s
+        a = s("tube", nd)
+        P = s("P", nd)
         rest = 4.0 * a * a * np.maximum(np.sin(P * sh) * np.sin(P * ch), 0.0)
         tor = 2.0 * np.arcsin(np.minimum(np.sqrt(rest / (2.0 * self._B(p1))), 1.0))
-        return np.where(self._b(self.torus, nd), tor, np.sqrt(rest))
+        return np.where(s("torus", nd), tor, np.sqrt(rest))
 
     def boundary(self, gamma: np.ndarray) -> np.ndarray:
-        nd = gamma.ndim
+        nd, s = gamma.ndim, self._s
         sh, ch = np.sin(0.5 * gamma) ** 2, np.cos(0.5 * gamma) ** 2
-        p1 = self._b(self.p0[:, 0], nd) + self._b(self.P, nd) * np.cos(gamma)
+        p1 = s("p00", nd) + s("P", nd) * np.cos(gamma)
         W = self._halfwidth(sh, ch, p1)
-        return np.stack([p1, self._b(self.p0[:, 1], nd) + np.sign(np.sin(gamma)) * W], axis=-1)
+        return np.stack([p1, s("p01", nd) + np.sign(np.sin(gamma)) * W], axis=-1)
 
     def contains(self, p: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
-        nd = p.ndim - 1
-        return (self.dist2(p) <= self._b(self.rho2, nd) * (1.0 + rtol)) & \
-            (np.abs(p[..., 0] - self._b(self.p0[:, 0], nd)) <= math.pi)
+        nd, s = p.ndim - 1, self._s
+        return (self.dist2(p) <= s("rho2", nd) * (1.0 + rtol)) & (np.abs(p[..., 0] - s("p00", nd)) <= math.pi)
 
 
 _ROWS: dict = {}
@@ -660,10 +715,11 @@ def curved_margins_many(patches, codes, mus, mss, u: np.ndarray, *, zoom_rounds:
     mu_r = np.asarray(mus, dtype=float)[which]
     ms_r = np.asarray(mss, dtype=float)[which]
     gb, hs = np.concatenate(gb), np.concatenate(hs)
-    vg, pg = _zoom(R, E2, F2, gb - hs, gb + hs, code_r, mu_r, ms_r, zoom_rounds)
     p_start = np.concatenate(ps)
-    vn, pn = _newton_smooth(R, E2, F2, p_start, code_r, mu_r, ms_r, newton_iters, group=2)
-    pk = _newton_kink(R, E2, F2, p_start, kink_iters, group=2)
+    # the boundary zoom, the smooth Newton ascent and the zero-slip Newton side by side
+    (vg, pg), (vn, pn), pk = _polish_together(R, E2, F2, code_r, mu_r, ms_r, [
+        _zoom_steps(R, gb - hs, gb + hs, zoom_rounds), _newton_smooth_steps(R, p_start, newton_iters, group=2),
+        _newton_kink_steps(R, E2, F2, p_start, kink_iters, group=2)])
     vk = _values_at(R, E2, F2, pk[:, None, :], code_r, mu_r, ms_r)[:, 0]
     vk = np.where(R.contains(pk) & np.isfinite(vk) & (code_r != 0), vk, -np.inf)
     # candidates per (contact, motion), in the order of curved_margins (ties go to the first)
@@ -819,6 +875,126 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
     regions: the fixed-contact model misses the curvature that the moving contacts add to
     :math:`g_i(u)`, and the alternation crawls; this step sees it and converges quadratically.
     """
+    (un, got), = kkt_newton_many([(u, offsets, active, geoms, codes, mu, ms, rho, kinks)], iters=iters, h=h,
+                                 tol=tol, kink_rtol=kink_rtol)
+    if info is not None and got is not None:
+        info.update(got)
+    return un
+
+
+def _geom_key(geom) -> tuple:
+    """What identifies a contact's geometry in :func:`kkt_newton_many`'s grouping: the patch object of a
+    curved region (cached per problem and radius), the frame's values of a planar face."""
+    if geom[0] == "curved":
+        return ("curved", id(geom[1]))
+    return ("planar",) + tuple(np.asarray(v, dtype=float).tobytes() for v in geom[1:])
+
+
+class _KKTSystem:
+    """The KKT system of :func:`kkt_newton` for one model (active contacts, their charts and apex flags)
+    and its residual at many points at once: the rows of several problems of the same model (e.g. the
+    lanes of :func:`graspkit.robustness._ascend_together`) go through one batched evaluation, each row
+    computed as it would be alone."""
+
+    def __init__(self, act, maps, ks, scl, kink, codes, mu, ms, h: float) -> None:
+        self.act, self.maps, self.ks, self.scl, self.kink = act, maps, ks, scl, kink
+        self.codes, self.mu, self.ms, self.h = codes, mu, ms, h
+        a = self.a = len(act)
+        self.oy = 6 + np.cumsum([0] + ks)
+        self.ol = self.oy[-1]  # lambdas
+        self.ow = self.ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
+        self.nx = int(self.ow[-1])
+        # the y-derivatives of psi: the five-point central difference (error O(h^4) + rounding/h)
+        fd = np.array([1.0, -1.0, 2.0, -2.0])
+        self.stencils = []
+        for k in ks:
+            st = np.zeros((1 + 4 * k, k))
+            for c in range(k):
+                st[1 + 4 * c:5 + 4 * c, c] = h * fd
+            self.stencils.append(st)
+        self.steps = np.full(self.nx, 1e-7)
+        self._jac_index: dict = {}
+
+    def psi(self, j, i, U, r, n, o, w):
+        """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
+        U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
+        e, f = U[:, :3], U[:, 3:]
+        mu, ms, codes = self.mu, self.ms, self.codes
+        if self.kink[j]:
+            tt = _cross(n, o)
+            v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
+            lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
+            g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
+            d = e + _cross(f, r[:, 0])
+            return lin, g, np.stack([_dot(o[:, 0], d), _dot(tt[:, 0], d)], axis=1)
+        vals = zeta_values(e, f, r, n, int(codes[i]), float(mu[i]), float(ms[i]))
+        g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
+        return vals, g, None
+
+    def jac_index(self, L: int):
+        """For ``L`` blocks of rows ``z``, ``z + steps e_c`` (c < nx): per contact j, the rows whose
+        position of contact j differs (the centre and its own y-columns) and the map of every row to
+        one of them (rows z + steps e_c move contact j's position only for c in its y-block)."""
+        hit = self._jac_index.get(L)
+        if hit is None:
+            B, out = 1 + self.nx, []
+            for j in range(self.a):
+                rows = np.r_[0, 1 + self.oy[j]:1 + self.oy[j + 1]]
+                m = np.zeros(B, dtype=int)
+                m[1 + self.oy[j]:1 + self.oy[j + 1]] = np.arange(1, self.ks[j] + 1)
+                out.append(((np.arange(L)[:, None] * B + rows[None]).ravel(),
+                            (np.arange(L)[:, None] * len(rows) + m[None]).ravel()))
+            hit = self._jac_index[L] = out
+        return hit
+
+    def resid_many(self, X, jac: int = 0):
+        """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass).  ``jac = L > 0``: X is ``L``
+        blocks of ``z`` and ``z + steps e_c`` for every column c (see :meth:`resid_jac`); the surface
+        frames are evaluated at the distinct positions only."""
+        B = len(X)
+        a, ol, oy, ow, h = self.a, self.ol, self.oy, self.ow, self.h
+        U = X[:, :6]
+        lam = X[:, ol:ol + a]
+        nu, t = X[:, ol + a], X[:, ol + a + 1]
+        Ru = -2.0 * nu[:, None] * U
+        rest = []
+        index = self.jac_index(jac) if jac else None
+        for j, i in enumerate(self.act):
+            k, st = self.ks[j], self.stencils[j]
+            y = X[:, oy[j]:oy[j + 1]]
+            S = len(st)
+            if jac and k:
+                rows, m = index[j]
+                yd = y[rows]
+                q = (yd[:, None, :] + st[None] * self.scl[j]).reshape(len(yd) * S, k)
+                r, n, o = (v.reshape(len(yd), S, 3)[m] for v in self.maps[j](q))
+            else:
+                q = (y[:, None, :] + st[None] * self.scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
+                r, n, o = (v.reshape(B, S, 3) for v in self.maps[j](q))
+            vals, g, T = self.psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
+            Ru = Ru + lam[:, j:j + 1] * g
+            if k:
+                v4 = vals[:, 1:].reshape(B, k, 4)
+                rest.append((8.0 * (v4[..., 0] - v4[..., 1]) - (v4[..., 2] - v4[..., 3])) / (12.0 * h))
+            rest.append((vals[:, 0] - t)[:, None])
+            if T is not None:
+                rest.append(T)
+        return np.concatenate([Ru] + rest + [(lam.sum(axis=1) - 1.0)[:, None], _dot6(U, U)[:, None] - 1.0], axis=1)
+
+    def resid_jac(self, Z):
+        """The residuals at the rows of ``Z`` (L, nx) and their forward-difference Jacobians (L, nx, nx),
+        from one batched evaluation (the cost is per call more than per row: a trial point of the line
+        search comes with its Jacobian, used by the next iteration when the point is accepted)."""
+        L, nx = Z.shape
+        rows = (Z[:, None, :] + np.vstack([np.zeros(nx), np.diag(self.steps)])[None]).reshape(L * (1 + nx), nx)
+        # (the first row of each block is z itself: z + 0.0 == z)
+        Rz = self.resid_many(rows, jac=L).reshape(L, 1 + nx, nx)
+        return Rz[:, 0], ((Rz[:, 1:] - Rz[:, :1]) / self.steps[None, :, None]).transpose(0, 2, 1)
+
+
+def _kkt_setup(u, offsets, active, geoms, codes, mu, ms, rho, kink_rtol, kinks):
+    """The model of one :func:`kkt_newton` problem and its starting point: (key, system arguments, x0,
+    maps) or None (a soft contact at the apex of its cone: not handled)."""
     act = [int(i) for i in active]
     a = len(act)
     maps, y0, scl, kink, frm = [], [], [], [], []
@@ -839,77 +1015,9 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
         kink.append(bool(at_apex))
     ks = [len(y) for y in y0]
     oy = 6 + np.cumsum([0] + ks)
-    ol = oy[-1]  # lambdas
-    ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])  # w's after nu, t
+    ol = oy[-1]
+    ow = ol + a + 2 + np.cumsum([0] + [2 * int(k) for k in kink])
     nx = ow[-1]
-
-    # the y-derivatives of psi: the five-point central difference (error O(h^4) + rounding/h)
-    fd = np.array([1.0, -1.0, 2.0, -2.0])
-    stencils = []
-    for k in ks:
-        st = np.zeros((1 + 4 * k, k))
-        for c in range(k):
-            st[1 + 4 * c:5 + 4 * c, c] = h * fd
-        stencils.append(st)
-
-    def psi(j, i, U, r, n, o, w):
-        """psi_j at the stencil points of every row, and its u-gradient and (kink) T_j at the centre:
-        U (B, 6); r, n, o (B, S, 3); w (B, 2 or 0) -> values (B, S), gradients (B, 6), T (B, 2) or None."""
-        e, f = U[:, :3], U[:, 3:]
-        if kink[j]:
-            tt = _cross(n, o)
-            v = n - mu[i] * (w[:, None, 0:1] * o + w[:, None, 1:2] * tt)
-            lin = _dot(v, e[:, None, :]) + _dot(_cross(r, v), f[:, None, :])  # (B, S)
-            g = np.concatenate([v[:, 0], _cross(r[:, 0], v[:, 0])], axis=1)
-            d = e + _cross(f, r[:, 0])
-            return lin, g, np.stack([_dot(o[:, 0], d), _dot(tt[:, 0], d)], axis=1)
-        vals = zeta_values(e, f, r, n, int(codes[i]), float(mu[i]), float(ms[i]))
-        g = _zeta_grad_u_rows(U, r[:, 0], n[:, 0], int(codes[i]), float(mu[i]), float(ms[i]))
-        return vals, g, None
-
-    # resid_jac's rows z + steps e_c move contact j's position only for c in its y-block: the others
-    # take the positions (and frames) of row 0
-    jac_rows = [np.r_[0, 1 + oy[j]:1 + oy[j + 1]] for j in range(a)]
-    jac_maps = []
-    for j in range(a):
-        m = np.zeros(1 + nx, dtype=int)
-        m[1 + oy[j]:1 + oy[j + 1]] = np.arange(1, ks[j] + 1)
-        jac_maps.append(m)
-
-    def resid_many(X, jac=False):
-        """The KKT residual at the rows of X (B, nx) -> (B, nx) (one pass: the finite-difference
-        Jacobian's columns at once).  ``jac``: X is ``z`` and ``z + steps e_c`` for every column c (see
-        resid_jac); the surface frames are evaluated at the distinct positions only."""
-        B = len(X)
-        U = X[:, :6]
-        lam = X[:, ol:ol + a]
-        nu, t = X[:, ol + a], X[:, ol + a + 1]
-        Ru = -2.0 * nu[:, None] * U
-        rest = []
-        for j, i in enumerate(act):
-            k, st = ks[j], stencils[j]
-            y = X[:, oy[j]:oy[j + 1]]
-            S = len(st)
-            if jac and k:
-                yd = y[jac_rows[j]]
-                q = (yd[:, None, :] + st[None] * scl[j]).reshape(len(yd) * S, k)
-                r, n, o = (v.reshape(len(yd), S, 3)[jac_maps[j]] for v in maps[j](q))
-            else:
-                q = (y[:, None, :] + st[None] * scl[j]).reshape(B * S, k) if k else np.zeros((B, 0))
-                r, n, o = (v.reshape(B, S, 3) for v in maps[j](q))
-            vals, g, T = psi(j, i, U, r, n, o, X[:, ow[j]:ow[j + 1]])
-            Ru = Ru + lam[:, j:j + 1] * g
-            if k:
-                v4 = vals[:, 1:].reshape(B, k, 4)
-                rest.append((8.0 * (v4[..., 0] - v4[..., 1]) - (v4[..., 2] - v4[..., 3])) / (12.0 * h))
-            rest.append((vals[:, 0] - t)[:, None])
-            if T is not None:
-                rest.append(T)
-        return np.concatenate([Ru] + rest + [(lam.sum(axis=1) - 1.0)[:, None], _dot6(U, U)[:, None] - 1.0], axis=1)
-
-    def resid(x):
-        return resid_many(x[None])[0]
-
     # start: u, y0; lambda, nu and lambda_j w_j by least squares on the u-stationarity (linear in them)
     x = np.zeros(nx)
     x[:6] = u
@@ -945,46 +1053,222 @@ def kkt_newton(u: np.ndarray, offsets: np.ndarray, active, geoms: list, codes, m
             lw = sol[a + 1 + 2 * e_:a + 3 + 2 * e_]
             x[ow[j]:ow[j + 1]] = lw / sol[j] if abs(sol[j]) > 1e-300 else 0.0
             e_ += 1
-    steps = np.full(nx, 1e-7)
+    key = (tuple(act), tuple(kink), tuple(ks), tuple(_geom_key(geoms[i]) for i in act), float(rho),
+           tuple((int(codes[i]), float(mu[i]), float(ms[i])) for i in act),
+           tuple(np.asarray(s, dtype=float).tobytes() for s in scl))
+    return key, (act, maps, ks, scl, kink, codes, mu, ms), x
 
-    def resid_jac(z):
-        """The residual at ``z`` and its forward-difference Jacobian, from one batched evaluation (the
-        cost is per call more than per row: a trial point of the line search comes with its Jacobian,
-        used by the next iteration when the point is accepted)."""
-        Rz = resid_many(np.vstack([z[None], z + np.diag(steps)]), jac=True)
-        return Rz[0], ((Rz[1:] - Rz[0]) / steps[:, None]).T
 
-    R, J = resid_jac(x)
+def _solve_each(J: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``solve(J[l], rhs[l])`` for every l, and which succeeded (a singular J[l] fails alone)."""
+    try:
+        return np.linalg.solve(J, rhs[..., None])[..., 0], np.ones(len(J), dtype=bool)
+    except np.linalg.LinAlgError:
+        out, ok = np.zeros_like(rhs), np.ones(len(J), dtype=bool)
+        for l in range(len(J)):
+            try:
+                out[l] = np.linalg.solve(J[l], rhs[l])
+            except np.linalg.LinAlgError:
+                ok[l] = False
+        return out, ok
+
+
+def _kkt_iterate(sysm: _KKTSystem, X: np.ndarray, iters: int, tol: float):
+    """Newton's method with backtracking on the residual, for the rows of ``X`` (L, nx) side by side:
+    each row takes the steps it would take alone.  Returns (X, R, ok (L,))."""
+    R, J = sysm.resid_jac(X)
+    L = len(X)
+    state = np.zeros(L, dtype=int)  # 0 iterating, 1 stopped, -1 failed
     for _ in range(iters):
-        try:
-            dx = np.linalg.solve(J, -R)
-        except np.linalg.LinAlgError:
-            return None
-        if not np.all(np.isfinite(dx)):
-            return None
-        ro = float(np.max(np.abs(R)))
+        live = np.flatnonzero(state == 0)
+        if not len(live):
+            break
+        dx = np.zeros((L, sysm.nx))
+        dl, ok = _solve_each(J[live], -R[live])
+        dx[live] = dl
+        ok &= np.all(np.isfinite(dl), axis=1)
+        state[live[~ok]] = -1
+        live = live[ok]
+        ro = np.max(np.abs(R), axis=1)
+        trying = live
         for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
-            xn = x + alpha * dx
-            Rn, Jn = resid_jac(xn)
-            rn = float(np.max(np.abs(Rn)))
-            if rn < ro:
+            if not len(trying):
                 break
-        else:
-            if ro < 1e-8:
-                break  # at the finite-difference noise floor
-            return None  # no decrease along the Newton direction: the model does not fit
-        x, R, J = xn, Rn, Jn
-        if rn <= tol or np.max(np.abs(dx)) <= 1e-12 or (rn < 1e-8 and rn > 0.1 * ro):
-            break  # converged, or stagnating at the finite-difference noise floor
-    lam = x[ol:ol + a]
-    if not np.all(np.isfinite(x)) or np.any(lam < -1e-9) or np.max(np.abs(R)) > 1e-8:
-        return None
-    for j in range(a):
-        if kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9:
-            return None
-    if info is not None:
-        info.update(t=float(x[ol + a + 1]), nu=float(x[ol + a]),
-                    points={i: maps[j](x[oy[j]:oy[j + 1]][None] if ks[j] else np.zeros((1, 0)))[0][0]
-                            for j, i in enumerate(act)})
-    un = x[:6]
-    return un / np.linalg.norm(un)
+            xn = X[trying] + alpha * dx[trying]
+            Rn, Jn = sysm.resid_jac(xn)
+            rn = np.max(np.abs(Rn), axis=1)
+            acc = rn < ro[trying]
+            got = trying[acc]
+            X[got], R[got], J[got] = xn[acc], Rn[acc], Jn[acc]
+            rg, og = rn[acc], ro[got]
+            conv = (rg <= tol) | (np.max(np.abs(dx[got]), axis=1) <= 1e-12) | ((rg < 1e-8) & (rg > 0.1 * og))
+            state[got[conv]] = 1  # converged, or stagnating at the finite-difference noise floor
+            trying = trying[~acc]
+        # no decrease along the Newton direction: at the finite-difference noise floor, or the model
+        # does not fit
+        state[trying] = np.where(ro[trying] < 1e-8, 1, -1)
+    return X, R, state >= 0
+
+
+def kkt_newton_many(problems, *, iters: int = 12, h: float = 1e-4, tol: float = 1e-14, kink_rtol: float = 1e-6):
+    r""":func:`kkt_newton` of several problems ``(u, offsets, active, geoms, codes, mu, ms, rho, kinks)``
+    at once: the problems of one model (the same active contacts, charts, apex flags and geometry) are
+    iterated side by side (:class:`_KKTSystem`: one residual evaluation per step for all of them, each
+    taking the steps it takes alone).  Returns, per problem, ``(u, info)`` (``info`` the dict of
+    :func:`kkt_newton`) or ``(None, None)``."""
+    out: list = [(None, None)] * len(problems)
+    groups: dict = {}
+    for p, (u, offsets, active, geoms, codes, mu, ms, rho, kinks) in enumerate(problems):
+        s = _kkt_setup(np.asarray(u, dtype=float), offsets, active, geoms, codes, mu, ms, rho, kink_rtol, kinks)
+        if s is not None:
+            g = groups.setdefault(s[0], [s[1], [], []])
+            g[1].append(p)
+            g[2].append(s[2])
+    for args, idx, xs in groups.values():
+        sysm = _KKTSystem(*args, h=h)
+        X, R, ok = _kkt_iterate(sysm, np.array(xs), iters, tol)
+        a, ol, oy, ow = sysm.a, sysm.ol, sysm.oy, sysm.ow
+        for l, p in enumerate(idx):
+            x = X[l]
+            lam = x[ol:ol + a]
+            if not ok[l] or not np.all(np.isfinite(x)) or np.any(lam < -1e-9) or np.max(np.abs(R[l])) > 1e-8:
+                continue
+            if any(sysm.kink[j] and np.linalg.norm(x[ow[j]:ow[j + 1]]) > 1 + 1e-9 for j in range(a)):
+                continue
+            info = dict(t=float(x[ol + a + 1]), nu=float(x[ol + a]),
+                        points={i: sysm.maps[j](x[oy[j]:oy[j + 1]][None] if sysm.ks[j] else np.zeros((1, 0)))[0][0]
+                                for j, i in enumerate(sysm.act)})
+            un = x[:6]
+            out[p] = (un / np.linalg.norm(un), info)
+    return out
+
+
+# ----------------------------------------------------------------------------- fixed-contact solves side by side
+
+
+def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e-13,
+                            tau_factor: float = 100.0, trials: int = 8) -> np.ndarray:
+    r""":func:`graspkit._barrier.maximize_on_sphere` of several fixed-contact problems at once (the same
+    number of margin terms and wrench dimension): the lanes of
+    :func:`graspkit.robustness._ascend_together` each ask for one at the worst positions of their
+    motion, and on these small problems the cost is per numpy call, not per problem.
+
+    The same method, step for step per problem: the log barrier :math:`t + \tau\sum_j\log s_j(u, t)`
+    (:math:`s_j = a_j^2 - \|B_j^Tu\|^2`, :math:`a_j = c_j^Tu - t`, or :math:`a_j` for a term without
+    friction) maximised on the sphere by Riemannian Newton steps (the Hessian shifted to be negative
+    definite, the backtracking line search on the barrier taking the first of the steps
+    :math:`1, 1/2, 1/4, \dots` that gains enough, ``trials`` of them evaluated in one pass), ``tau``
+    from ``tau0`` to ``tau_min`` times the problem's scale by factors ``tau_factor`` (``tau0`` and
+    ``tau_min`` may be given per problem).  The sums and products are batched, so the points agree with
+    the one-problem solver to rounding (about 1e-16 on the pipe), not bit for bit.  Returns the unit
+    motions (L, w).
+    """
+    L = len(terms_list)
+    c = np.stack([tm.c for tm in terms_list])  # (L, J, w)
+    B = np.stack([tm.B for tm in terms_list])  # (L, J, w, 3)
+    _, J, w = c.shape
+    n = w + 1
+    soc = np.linalg.norm(B, axis=(2, 3)) > 0  # (L, J)
+    g = np.concatenate([c, -np.ones((L, J, 1))], axis=2)  # rows (c_j, -1) in z = (u, t)
+    Bt = np.concatenate([B, np.zeros((L, J, 1, 3))], axis=2)
+    hs = 2 * np.einsum("ljn,ljm->ljnm", g, g) - 2 * np.einsum("ljnk,ljmk->ljnm", Bt, Bt)
+    hess_s = np.where(soc[:, :, None, None], hs, 0.0)
+    S = np.array([tm.scale for tm in terms_list])
+    keep = np.array([np.delete(np.arange(w), j) for j in range(w)])  # the columns of a tangent basis
+    rows = np.arange(L)
+
+    def parts(U, T):
+        """a, y, s of every term at U (L, ..., w), T (L, ...)."""
+        a = np.einsum("ljw,l...w->l...j", c, U) - T[..., None]
+        y = np.einsum("l...w,ljwk->l...jk", U, B)
+        return a, y, np.where(soc.reshape((L,) + (1,) * (U.ndim - 2) + (J,)), a * a - (y * y).sum(axis=-1), a)
+
+    def objective(U, T, tau):
+        """Barrier objective (L, ...), -inf outside its domain."""
+        a, _, s = parts(U, T)
+        ok = (a.min(axis=-1) > 0) & (s.min(axis=-1) > 0)
+        tb = tau.reshape((L,) + (1,) * (T.ndim - 1))
+        return np.where(ok, T + tb * np.log(np.where(ok[..., None], s, 1.0)).sum(axis=-1), -np.inf)
+
+    def derivatives(U, T, tau):
+        a, y, s = parts(U, T)
+        By = np.einsum("ljnk,ljk->ljn", Bt, y)
+        grad_s = np.where(soc[:, :, None], 2 * a[:, :, None] * g - 2 * By, g)
+        dphi = grad_s / s[:, :, None]
+        grad = tau[:, None] * dphi.sum(axis=1)
+        grad[:, w] += 1.0
+        hess = tau[:, None, None] * (np.einsum("lj,ljnm->lnm", 1.0 / s, hess_s) - np.einsum("ljn,ljm->lnm", dphi, dphi))
+        return grad, hess
+
+    def tangent_bases(U):
+        """Orthonormal bases of the complements of the unit rows of U (Householder, as _barrier's): (L, w, w-1)."""
+        k = np.argmax(np.abs(U), axis=1)
+        V = U.copy()
+        V[rows, k] += np.copysign(1.0, U[rows, k])
+        H = np.eye(w)[None] - V[:, :, None] * V[:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
+        return np.take_along_axis(H, keep[k][:, None, :], axis=2)
+
+    def stage(U, T, tau, live, max_iter=60, tol=1e-15):
+        """One barrier weight: Newton steps for the problems ``live`` (the others are evaluated along,
+        at their points, and left there)."""
+        f0 = objective(U, T, tau)  # the objective at (u, t) (then carried over from the accepted trial)
+        live = live.copy()
+        for _ in range(max_iter):
+            if not live.any():
+                break
+            grad, hess = derivatives(U, T, tau)
+            Z = np.zeros((L, n, w))
+            Z[:, :w, :w - 1] = tangent_bases(U)
+            Z[:, w, w - 1] = 1.0
+            lam = (U * grad[:, :w]).sum(axis=1)
+            H = np.einsum("lnk,lnm,lmj->lkj", Z, hess, Z)
+            H[:, :w - 1, :w - 1] -= lam[:, None, None] * np.eye(w - 1)[None]
+            gz = np.einsum("lnk,ln->lk", Z, grad)
+            evals, evecs = np.linalg.eigh(0.5 * (H + H.transpose(0, 2, 1)))
+            shift = np.maximum(0.0, evals.max(axis=1) + 1e-12 * np.maximum(1.0, np.abs(evals).max(axis=1)))
+            # Newton direction for maximisation: (-H + shift) d = g
+            d = np.einsum("lkj,lj->lk", evecs, np.einsum("lkj,lk->lj", evecs, gz) / (shift[:, None] - evals))
+            dec = (gz * d).sum(axis=1)
+            live &= dec > tol * np.maximum(1.0, tau)
+            if not live.any():
+                break
+            searching = live.copy()
+            Un, Tn, fn = U.copy(), T.copy(), f0.copy()
+            first = 0
+            while searching.any():  # backtracking: the first step 2^-k that gains enough, `trials` at a time
+                step = 0.5 ** np.arange(first, first + trials)
+                step = step[step > 1e-20]
+                if not len(step):
+                    break
+                sd = step[None, :, None] * d[:, None, :]  # (L, K, n)
+                uu = U[:, None, :] + np.einsum("lnk,lsk->lsn", Z[:, :w], sd)
+                uu /= np.linalg.norm(uu, axis=2, keepdims=True)
+                tt = T[:, None] + sd[:, :, -1]
+                ff = objective(uu, tt, tau)
+                acc = np.isfinite(ff) & ((ff >= f0[:, None] + 0.25 * step[None] * dec[:, None])
+                                         | ((step[None] < 1e-12) & (ff >= f0[:, None])))
+                got = searching & acc.any(axis=1)
+                j = np.argmax(acc, axis=1)
+                Un[got], Tn[got], fn[got] = uu[got, j[got]], tt[got, j[got]], ff[got, j[got]]
+                searching &= ~got
+                first += trials
+            live &= ~searching  # no acceptable step: the stage ends for that problem
+            U, T, f0 = np.where(live[:, None], Un, U), np.where(live, Tn, T), np.where(live, fn, f0)
+        return U, T
+
+    U = np.array(U0, dtype=float)
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    tau = np.broadcast_to(np.asarray(tau0, dtype=float), (L,)) * S
+    tau_end = np.broadcast_to(np.asarray(tau_min, dtype=float), (L,)) * S
+    T = np.array([float(tm.h(u)) for tm, u in zip(terms_list, U)]) - (J + 1) * tau
+    while True:  # defensive, as _barrier's
+        bad = ~np.isfinite(objective(U, T, np.ones(L)))
+        if not bad.any():
+            break
+        T = np.where(bad, T - S, T)
+    going = np.ones(L, dtype=bool)
+    while going.any():
+        U, T = stage(U, T, tau, going)
+        going &= ~(tau <= tau_end)
+        tau = np.where(going, tau / tau_factor, tau)
+    return U

@@ -82,9 +82,11 @@ conditions in ``u`` and the worst positions (a hard contact at the apex of its c
 subgradient), and the result is kept only if the exact inner maximisation confirms the gain.  The
 optimal motions of earlier runs on the same problem (other radii: Algorithms 2-3) are polished again
 as extra starts (continuation in :math:`\rho`).  All the starts ascend side by side
-(:func:`_ascend_together`: every round one call of the inner maximisation for all of them; a lane
-stops on a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it
-to another lane's value), with the same steps as one ascent after another.
+(:func:`_ascend_together`: every round one call of the inner maximisation for all of them, and one
+batched call each of the fixed-contact solves and of the Newton solves they ask for; a lane stops on
+a point another lane has covered, and a crawl stops once its shrinking gains cannot lift it to another
+lane's value), with the same steps as one ascent after another (to rounding).  The fixed-contact
+solves after the first of an ascent start at a small barrier weight, as on planar faces.
 
 Frames and units
 ----------------
@@ -142,7 +144,8 @@ from . import _alg1_certificate
 from . import _alg1_planar as _faces
 from . import _robust_polygon
 from ._barrier import maximize_on_sphere
-from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
+from ._curved_margins import (apex_flags, curved_margins, curved_margins_many, kkt_newton_many, make_patch,
+                              maximize_on_sphere_many)
 from ._checks import check_positive
 from ._wrench_sets import wrench_terms
 from .closure import force_closure
@@ -388,8 +391,11 @@ _CRAWL_GAIN_PLANAR = 1e-10
 #: the radii rho * f, f in _LADDER (the optimum near rho^s sits in a narrow basin, see Scope).
 _LADDER_BAND = 1e-4
 _LADDER = (1.04, 1.02, 1.01, 1.005)
-#: Planar faces: the fixed-contact barrier solves after the first of an ascent start from a point near
-#: the previous optimum, so their barrier weight starts at this (relative) value instead of 1e-2.
+#: The fixed-contact barrier solves after the first of an ascent start from a point near the previous
+#: optimum, so their barrier weight starts at this (relative) value instead of 1e-2 (planar faces; on
+#: curved regions too, where on the pipe it leaves the values as they were to 5e-15 and skips 2 of the 7
+#: stages, the ones far from the optimum, of every alternation after the first: the check run of the
+#: direct rho^s alternates most).
 _WARM_TAU0 = 1e-6
 #: Planar faces: the screening of the sphere sample only ranks the candidates (the local solver
 #: recomputes the exact inner maxima), so it searches the circle on a coarser grid with fewer Newton steps.
@@ -421,27 +427,86 @@ def _ascend(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
 def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
     """Run ascents (generators of :func:`_ascent`) side by side: each round, the motions every lane asks
     the inner maxima of go to one call of :func:`_margins` (on curved regions its cost is per call more
-    than per motion), and each lane gets its rows back.  Returns the lanes' results, in order."""
+    than per motion), and each lane gets its rows back; the joint Newton solves they ask for
+    (:class:`_NewtonRequest`) go to one call of :func:`graspkit._curved_margins.kkt_newton_many`, and
+    the fixed-contact solves (:class:`_BarrierRequest`) to one call of
+    :func:`graspkit._curved_margins.maximize_on_sphere_many`, in the same way.  Returns the lanes'
+    results, in order."""
     out: list = [None] * len(lanes)
-    pending: dict[int, np.ndarray] = {}
+    pending: dict[int, Any] = {}
+
+    def send(k: int, value: Any) -> None:
+        try:
+            pending[k] = lanes[k].send(value)
+        except StopIteration as stop:
+            del pending[k]
+            out[k] = stop.value
+
     for k, lane in enumerate(lanes):
         try:
             pending[k] = next(lane)
         except StopIteration as stop:
             out[k] = stop.value
     while pending:
+        # the joint Newton solves the lanes ask for, all at once (kkt_newton_many), until every lane
+        # waits for inner maxima
+        while True:
+            asking = [k for k in pending if isinstance(pending[k], _NewtonRequest)]
+            if asking:
+                for k, got in zip(asking, kkt_newton_many([pending[k].problem for k in asking])):
+                    send(k, got)
+                continue
+            asking = [k for k in pending if isinstance(pending[k], _BarrierRequest)]
+            if not asking:
+                break
+            groups: dict = {}
+            for k in asking:
+                groups.setdefault((pending[k].terms.c.shape, pending[k].terms.B.shape), []).append(k)
+            for ks in groups.values():
+                rqs = [pending[k] for k in ks]
+                if len(rqs) == 1:  # one problem: the one-problem solver itself
+                    got = [maximize_on_sphere(rqs[0].terms, rqs[0].u, **rqs[0].options)[0]]
+                else:
+                    opts = {name: [rq.options.get(name, _BARRIER_DEFAULTS[name]) for rq in rqs] for name in _BARRIER_DEFAULTS}
+                    got = maximize_on_sphere_many([rq.terms for rq in rqs], np.array([rq.u for rq in rqs]), **opts)
+                for k, un in zip(ks, got):
+                    send(k, un)
+        if not pending:
+            break
         keys = list(pending)
         G, X = _margins(P, np.vstack([pending[k] for k in keys]), rho)
         row = 0
         for k in keys:
             n = len(pending[k])
-            try:
-                pending[k] = lanes[k].send((G[row:row + n], X[row:row + n]))
-            except StopIteration as stop:
-                del pending[k]
-                out[k] = stop.value
+            send(k, (G[row:row + n], X[row:row + n]))
             row += n
     return out
+
+
+#: The barrier weights of graspkit._barrier.maximize_on_sphere's defaults (a _BarrierRequest's options
+#: override them).
+_BARRIER_DEFAULTS = {"tau0": 1e-2, "tau_min": 1e-13}
+
+
+@dataclass(frozen=True, eq=False)
+class _BarrierRequest:
+    """What a curved-region lane yields to :func:`_run_lanes` for a fixed-contact solve: the margin terms at
+    its worst positions, the start ``u`` and the options of
+    :func:`graspkit._curved_margins.maximize_on_sphere_many` (all lanes asking at once share one call);
+    the lane is sent the motion found."""
+
+    terms: Any
+    u: np.ndarray
+    options: dict
+
+
+@dataclass(frozen=True, eq=False)
+class _NewtonRequest:
+    """What a lane yields to :func:`_run_lanes` for a joint Newton solve: the arguments ``(u, offsets,
+    active, geoms, codes, mu, ms, rho, kinks)`` of one problem of
+    :func:`graspkit._curved_margins.kkt_newton_many`; the lane is sent its ``(u or None, info)``."""
+
+    problem: tuple
 
 
 def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, known: Sequence[np.ndarray] = (),
@@ -462,11 +527,16 @@ def _ascent(P: _Problem, u: np.ndarray, rho: float, max_iter: int, tol: float, k
     early_left = _EARLY_NEWTON
     last_gain = math.nan
     warm = False  # planar faces: the solves after the first start near the last optimum
+    warm_curved = False  # curved regions: the same, in the lanes' batched solves
     for _ in range(max_iter):
         if at is not None:
             at[:] = [u, val]
         terms = wrench_terms(_grasp_at(P, _positions(P, X[0]), _normals(P, X[0]) if P.curved else None))
-        un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
+        if curved:  # the lanes' fixed-contact solves side by side (see _run_lanes)
+            un = yield _BarrierRequest(terms, u, dict(tau0=_WARM_TAU0) if warm_curved else {})
+            warm_curved = True
+        else:
+            un, _ = maximize_on_sphere(terms, u, tau0=_WARM_TAU0) if warm else maximize_on_sphere(terms, u)
         warm = not P.curved
         Gn, Xn = yield un[None]
         vn = float(Gn.min())
@@ -559,8 +629,7 @@ def _newton_steps(P: _Problem, u: np.ndarray, val: float, g: np.ndarray, x: np.n
             if (act, kinks) in tried:  # the same model as an earlier attempt: the same outcome
                 continue
             tried.append((act, kinks))
-            info: dict = {}
-            un = kkt_newton(u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks=kinks, info=info)
+            un, info = yield _NewtonRequest((u, x, act, geoms, P.code, P.mu, P.mu_s, rho, kinks))
             if un is not None:
                 break
         if un is None:
@@ -821,7 +890,8 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
     :math:`h = \min_i g_i` of a screening inner maximisation.
 
-    Curved regions: ``h`` of every candidate on the patches' grids.  Planar faces: a coarser circle
+    Curved regions: ``h`` on the patches' grids (:func:`_screen_curved`: one contact only where it can
+    matter, the same choice).  Planar faces: a coarser circle
     search than the local solver's, and only where it can matter: the candidates are screened in
     decreasing order of the closed-form bound :math:`\min_i \bar g_i \ge h`
     (:func:`graspkit._alg1_planar.margin_upper_bounds`), a chunk at a time, until the last chosen value
@@ -829,8 +899,7 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     that of screening all (on the wedge the first chunk, 64 of the 1,700 candidates, decides; about 30
     have a bound above the last choice)."""
     if P.curved and rho > 0.0:
-        G, _ = _margins(P, U, rho, accurate=False)
-        return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
+        return _screen_curved(P, U, rho, n_polish, chunk)
     D = _face_data(P)
     ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
     by_bound = np.argsort(-ub, kind="stable")
@@ -840,6 +909,45 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
         take = by_bound[done:done + chunk]
         G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
         h[take] = G.min(axis=1)
+        done += len(take)
+        chosen = _distinct_best(U, h, by_bound[:done], n_polish)
+        if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
+            return chosen
+        chunk *= 2
+
+
+def _screen_curved(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
+    r""":func:`_screen` with curved regions: the choice of screening every candidate on every contact
+    (grid maxima on the curved regions, as ``_margins(..., accurate=False)``), with one curved contact
+    -- the one least often the minimum on the first ``chunk`` candidates -- screened only where it can
+    matter: the other contacts give the bound :math:`\min_{i\ne k} g_i \ge h`, and the candidates are
+    completed in decreasing order of it, a chunk at a time, until the last chosen value exceeds the bound
+    of every candidate left, which then comes after it in the order (as on planar faces; on the pipe
+    10-50% of the candidates are completed)."""
+    curved = P.curved
+    planar = tuple(i for i in range(len(P.r0)) if i not in curved)
+
+    def grid(i, V):
+        return curved_margins(_patch(P, i, rho), int(P.code[i]), float(P.mu[i]), float(P.mu_s[i]), V, accurate=False)[0]
+
+    if len(U) <= chunk or not curved:
+        G, _ = _margins(P, U, rho, accurate=False)
+        return _distinct_best(U, G.min(axis=1), np.arange(len(U)), n_polish)
+    head = U[:chunk]
+    Gh, _ = _margins(P, head, rho, accurate=False)
+    k = curved[int(np.argmin(np.bincount(Gh[:, list(curved)].argmin(axis=1), minlength=len(curved))))]
+    bounds = [grid(i, U) for i in curved if i != k]
+    if planar:
+        bounds.append(_faces.margins(_face_data(P, planar), U, rho, 48, 16)[0].min(axis=1))
+    if not bounds:
+        return _distinct_best(U, grid(k, U), np.arange(len(U)), n_polish)
+    ub = np.min(bounds, axis=0)
+    by_bound = np.argsort(-ub, kind="stable")
+    h = np.full(len(U), -np.inf)
+    done = 0
+    while True:
+        take = by_bound[done:done + chunk]
+        h[take] = np.minimum(ub[take], grid(k, U[take]))
         done += len(take)
         chosen = _distinct_best(U, h, by_bound[:done], n_polish)
         if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
@@ -1337,6 +1445,8 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
 
     rho_U = rho_upper(P.regions)
     fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+    # the nominal seed of Algorithm 1 (the check below) is this same solve's motion (see _zeta)
+    P.seeds.setdefault("nominal", fc0.motion[None])
     if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
         return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
     try:
