@@ -48,9 +48,14 @@ subproblem solved in its dual (a quadratic over the simplex of multipliers), ste
 exact :math:`\min_i g_i`; it converges quadratically at a smooth optimum (``method =
 "sample+sqp"``).  A candidate that is clearly beaten (it cannot catch up with a converged one in the
 iterations left) is dropped; one whose iteration does not converge -- a non-smooth optimum, e.g. a
-hard contact whose apex is on its region's boundary -- is polished instead, from the SQP's end point
-and then from its screening point, by the alternating ascent below (``method =
-"sample+sqp+alternating-ascent"``).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
+hard contact whose apex is on its region's boundary, 58 of 99 random cases -- is polished instead,
+from the SQP's end point and from its screening point, by a joint local solve in the motion and the
+positions (:mod:`graspkit._alg1_joint`: every contact's cone kept exact as second-order cones in the
+bilinear movement components, a log-barrier Riemannian Newton method; its value is the exact
+:math:`\min_i g_i` at its motion; ``method = "sample+sqp+joint"``); so is a dropped candidate within
+``_JOINT_BAND`` of the best (the SQP's model, which dropped it, fails at such points: seeded grasp 40
+at ``rho = 1``).  On the 180 seeded cases of grasps 0-59 this reached values up to 1.1e-2 higher than
+the alternating ascent it replaced (never lower) in a fraction of the time.  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
 force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
 (``method = "force-closure"``; no sample).  The ascent (the only local method on curved regions)
 alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
@@ -105,10 +110,10 @@ Newton step does not converge at that nearly degenerate optimum).
 
 Algorithm 1 is not certified globally optimal at ``rho > 0``: its value is attained (a lower bound of
 :math:`\zeta^*`, every contact in its region) and on the paper's examples the same from every seed.  On
-seeded random planar grasps of mixed models a run 4 times denser finds, in a few cases, a higher maximum
-(``tests/test_robustness_speedpath.py``: grasp 7 at ``rho = 1.5`` by 9e-3, the verdict unchanged): there
-the optimum is not smooth (a hard or soft-linear contact at the apex of its cone on its region's
-boundary), the SQP does not converge and the alternating ascent converges slowly.
+seeded random planar grasps of mixed models the optimum is often not smooth (a hard or soft-linear
+contact at the apex of its cone on its region's boundary); with the alternating ascent as the polish
+there, a run 4 times denser found higher maxima in a few cases (grasp 7 at ``rho = 1.5``: -0.191029
+against -0.200266); the joint solver reaches -0.1893647 by default (``tests/test_alg1_joint.py``).
 
 References
 ----------
@@ -127,6 +132,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from . import _alg1_joint
 from . import _alg1_planar as _faces
 from ._barrier import maximize_on_sphere
 from ._curved_margins import apex_flags, curved_margins, curved_margins_many, kkt_newton, make_patch
@@ -676,8 +682,8 @@ class RobustnessResult:
         Radius, friction reduction rate and the regularity bound of the regions.
     method : str
         How the optimum was polished: ``"sample+sqp"`` (planar faces, the SQP of
-        :func:`graspkit._alg1_planar.sqp`), ``"sample+sqp+alternating-ascent"`` (some candidates also
-        by the alternating ascent, where the SQP did not converge), ``"sample+alternating-ascent"``
+        :func:`graspkit._alg1_planar.sqp`), ``"sample+sqp+joint"`` (some candidates also
+        by the joint solver of :mod:`graspkit._alg1_joint`, where the SQP did not converge), ``"sample+alternating-ascent"``
         (curved regions), ``"force-closure"`` (``rho = 0``: the fixed-contact optimum of
         :func:`graspkit.closure.force_closure`, certified there); see the module docstring.
     """
@@ -815,6 +821,87 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
         chunk *= 2
 
 
+#: Planar faces, the starts where the SQP does not converge: "joint" (the joint local solver of
+#: graspkit._alg1_joint), "ascent" (the alternating ascent, the former method: 1.3-4 x slower and
+#: up to 1.1e-2 lower on the seeded grasps 0-59).  A measurement switch for the benches, not an option.
+_PLANAR_NONSMOOTH = "joint"
+#: Planar faces: a start the SQP abandons (it could not catch up with a converged one on the SQP's
+#: model, which fails at a non-smooth point) within this band (relative to the scale) of the best
+#: value, and not at a converged end point, is polished by the joint solver too; -1 disables.  Seeded
+#: grasp 40 at rho = 1: the start dropped 6.1e-4 below reaches 1.9e-4 above the best (the rotated
+#: grasp's value), grasp 53 at 1.5 one 9.2e-5 below reaches 8.8e-4 above; on the wedge the dropped
+#: starts within 1e-3 end where a converged one is, the others (2.6e-3 .. 4.1e-3 below) all lower.
+_JOINT_BAND = 1e-3
+#: Planar faces: the starting barrier weights of the joint solver (relative to the scale), one run
+#: each, the best kept.  1e-4: from 1e-2 and 1e-3 the path drifted to lower maxima (seeded grasp 43 at
+#: 2.5: 0.2798245 against 0.2824099 from the SQP's end point at 0.2815533), from 1e-5 and less Newton
+#: crawled (stages at their iteration limit); adding 1e-3 to 1e-4 changed no value on grasps 0-59.
+_JOINT_TAU0 = (1e-4,)
+
+
+def _joint(P: _Problem):
+    """The data of graspkit._alg1_joint for P's planar contacts, computed once per problem."""
+    D = P.faces.get("joint")
+    if D is None:
+        D = P.faces["joint"] = _alg1_joint.joint_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    return D
+
+
+def _joint_polish(P: _Problem, rho: float, u0: np.ndarray, x0: np.ndarray):
+    """The joint local solve of eq. (40) (:func:`graspkit._alg1_joint.joint_maximize`) from motion
+    ``u0`` and offsets ``x0``, then the exact inner maxima at its motion: (u, value, g, x), the value
+    the one attained (min_i exact g_i(u)), not the solver's."""
+    best = None
+    for tau0 in _JOINT_TAU0:
+        jr = _alg1_joint.joint_maximize(_joint(P), u0, x0, rho, P.scale, tau0=tau0)
+        G, X = _margins(P, jr.u[None], rho)
+        if best is None or float(G.min()) > best[1]:
+            best = (jr.u, float(G.min()), G[0], X[0])
+    return best
+
+
+def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
+    """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
+    (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
+    optimum), from their SQP end points and from the screening points, and from the dropped starts
+    within ``_JOINT_BAND`` of the best, the joint solver (:mod:`graspkit._alg1_joint`).  Returns (best, converged ends, starts left for the alternating
+    ascent, method)."""
+    sq = _faces.sqp(_face_data(P), starts, rho, P.scale)
+    method = "sample+sqp"
+    best = None
+    ends: list[np.ndarray] = []
+    loose: list[tuple[np.ndarray, np.ndarray]] = []  # (motion, offsets) of the non-converged starts
+    for k in range(len(sq.value)):
+        cand = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
+        if sq.converged[k]:
+            ends.append(sq.u[k])
+        elif not sq.abandoned[k]:
+            # from the SQP's end point (attained, it competes too) and from the screening point: either
+            # may reach the higher maximum (seeded grasp 9 at rho 2.5: 1.1510283 from the end point,
+            # 1.1425292 from the screening point with the alternating ascent; grasp 28 at 2.5 the other way)
+            loose += [(sq.u[k], sq.x[k]), (starts[k], None)]
+        else:
+            continue
+        if best is None or cand[1] > best[1]:
+            best = cand
+    if _PLANAR_NONSMOOTH == "ascent":  # the former polish
+        return best, ends, [u for u, _ in loose], method + ("+alternating-ascent" if loose else "")
+    if _JOINT_BAND >= 0.0 and best is not None:
+        for k in np.flatnonzero(sq.abandoned):
+            if float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale and \
+                    all(float(np.linalg.norm(sq.u[k] - e)) > 1e-4 for e in ends):
+                loose.append((sq.u[k], sq.x[k]))
+    if not loose:
+        return best, ends, [], method
+    for u0, x0 in loose:
+        if x0 is None:
+            x0 = _margins(P, u0[None], rho)[1][0]
+        cand = _joint_polish(P, rho, u0, x0)
+        if cand[1] > best[1]:
+            best = cand
+    return best, ends, [], "sample+sqp+joint"
+
+
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float) -> RobustnessResult:
     tol = marginal_tol * P.scale
@@ -851,28 +938,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        # planar faces: every start polished at once by the SQP on the exact inner maxima; the starts
-        # where it does not converge (a non-smooth optimum) are handed to the alternating ascent
-        sq = _faces.sqp(_face_data(P), np.array(starts), rho, P.scale)
-        method = "sample+sqp"
-        firsts = starts
-        starts = []
-        for k in range(len(sq.value)):
-            if sq.converged[k]:
-                cand = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
-                ends.append(sq.u[k])
-                if best is None or cand[1] > best[1]:
-                    best = cand
-            elif not sq.abandoned[k]:
-                # the ascent from the SQP's end point (attained, it competes too), then from the
-                # screening point: either may reach the higher maximum (seeded grasp 9 at rho 2.5:
-                # 1.1510283 from the end point, 1.1425292 from the screening point; grasp 28 at 2.5 the
-                # other way by 1.5e-6); the second stops where it meets the first's end
-                starts += [sq.u[k], firsts[k]]
-                if best is None or float(sq.value[k]) > best[1]:
-                    best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
-        if starts:
-            method = "sample+sqp+alternating-ascent"
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts))
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:

@@ -12,8 +12,9 @@ direct rho^s (the constraints of v(phi), Algorithm 2): every exact value is unch
   graspkit.spec.parse_grasp, so that the regions follow them): the verdict and zeta*(0) to 1e-9,
   zeta* at rho in {0, 1, 2.5} to 1e-8, rho^s = 2.5 to 1e-7;
 * the curved pipe of Example 2 (examples/pipe.yaml): all 6 orders, rho^s = 1.8879486 and zeta*(3);
-* zeta* of Algorithm 1 on seeded random grasps: a sampled local method; where it depends on the order
-  the test is an xfail(strict) with the measured values (see the reasons).
+* zeta* of Algorithm 1 on seeded random grasps: a sampled local method; grasp 7 at rho = 1 depended on
+  the order by 7e-6 and grasp 40 at rho = 1 on the frame by 1.65e-3 with the former polish (see the
+  comments): both now reach the same value.
 """
 
 from __future__ import annotations
@@ -155,16 +156,15 @@ def test_zeta_star_does_not_depend_on_the_contact_order(rho):
         assert _zeta_seeded(12, rho, order) == pytest.approx(_zeta_seeded(12, rho), abs=1e-8), order
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Algorithm 1 on seeded grasp 7 at rho = 1 stops short of the maximum in some orders (same basin, "
-    "not a different local maximum): listed order -0.2414789739, order (1, 4, 3, 0, 2) -0.2414863177 "
-    "(7.3e-6 lower), (3, 1, 2, 4, 0) -0.2414821205 (3.1e-6 lower), (1, 4, 2, 3, 0) -0.2414788969 (7.7e-8 "
-    "lower); zeta* is a maximum, so the lower values are maxima found short"))
+# Algorithm 1 on seeded grasp 7 at rho = 1 stopped short of the maximum in some orders with the former
+# polish (the alternating ascent; same basin): listed order -0.2414789739, (1, 4, 3, 0, 2) -0.2414863177,
+# (3, 1, 2, 4, 0) -0.2414821205, (1, 4, 2, 3, 0) -0.2414788969.  The joint solver of graspkit._alg1_joint
+# reaches -0.2414788572 in every order (above all of those: zeta* is a maximum)
 def test_zeta_star_grasp_7_at_rho_1_does_not_depend_on_the_contact_order():
     base = _zeta_seeded(7, 1.0)
-    assert base == pytest.approx(-0.2414789739, abs=1e-9)
-    for order in [(1, 4, 3, 0, 2), (3, 1, 2, 4, 0)]:
-        assert _zeta_seeded(7, 1.0, order) == pytest.approx(base, abs=1e-8), order
+    assert base == pytest.approx(-0.2414788572, abs=1e-9)
+    for order in [(1, 4, 3, 0, 2), (3, 1, 2, 4, 0), (1, 4, 2, 3, 0)]:
+        assert _zeta_seeded(7, 1.0, order) == pytest.approx(base, abs=1e-9), order
 
 
 # zeta_star(seeded grasp 17 permuted (2, 3, 1, 0), 2.5) raised LinAlgError 'Eigenvalues did not converge'
@@ -191,11 +191,11 @@ def _attained_check(index, u, x, rho):
     return float(attained_zeta(g, u, x).min())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "zeta_star(seeded grasp 40, 1.0) = -0.0966602093 in the listed frame; the same grasp rotated about "
-    "the origin (R from default_rng(540), zeta* is invariant under it) gives -0.0950110045, and that "
-    "motion and placement mapped back attain -0.0950110045 on the unrotated grasp: Algorithm 1's "
-    "sphere sample (world frame) misses the basin of the maximum, 1.65e-3 short"))
+# zeta_star(seeded grasp 40, 1.0) was -0.0966602093 in the listed frame (the SQP dropped the start in the
+# higher maximum's basin, its quadratic model failing at a non-smooth point); the same grasp rotated about
+# the origin (R from default_rng(540), zeta* is invariant under it) gave -0.0950110045, and that motion and
+# placement mapped back attain -0.0950110045 on the unrotated grasp.  The joint solver from the dropped
+# start (graspkit.robustness._JOINT_BAND) reaches it
 def test_zeta_star_grasp_40_reaches_an_attained_value():
     u = [0.6571986887706214, -0.7296423440163377, -0.15877381401388976, -0.06906573799966396,
          -0.06493943863416861, 0.03893073881194694]
@@ -209,6 +209,7 @@ def test_zeta_star_grasp_40_reaches_an_attained_value():
     att = _attained_check(40, u, x, 1.0)
     assert att == pytest.approx(-0.0950110045, abs=1e-9)
     assert _zeta_seeded(40, 1.0) >= att - 1e-9
+    assert _zeta_seeded(40, 1.0) == pytest.approx(-0.0950110045, abs=1e-9)
 
 
 # rho_s(seeded grasp 59, upper=10) was 1.2291539034 with the former default sphere_samples=300 (the sample

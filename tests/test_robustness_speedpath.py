@@ -85,9 +85,11 @@ def test_seed_cache_does_not_change_the_answer(wedge_file):
 
 
 # the previous implementation's dense run (6000 samples, 12 polished: -0.0542050, 1.0083657, 1.1425292)
-# stayed below the maxima the default reaches now (the ascent also runs from the SQP's end point)
-@pytest.mark.parametrize("index, rho, previous_dense, now", [(7, 2.5, -0.054205041142664, -0.053341687996538),
-                                                             (15, 0.5, 1.008365659258941, 1.008760597109194),
+# stayed below the maxima the default reaches now (the ascent also ran from the SQP's end point; since the
+# joint solver of graspkit._alg1_joint replaced the ascent, 7 at 2.5 and 15 at 0.5 rose again, by 5.2e-4
+# and 8.1e-6, from -0.053341687996538 and 1.008760597109194)
+@pytest.mark.parametrize("index, rho, previous_dense, now", [(7, 2.5, -0.054205041142664, -0.052821926032823),
+                                                             (15, 0.5, 1.008365659258941, 1.008768672875581),
                                                              (9, 2.5, 1.142529248921349, 1.151028307852532)])
 def test_seeded_random_grasps_above_previous_dense(index, rho, previous_dense, now):
     g = _seeded_grasp(index)

@@ -1,0 +1,284 @@
+r"""Algorithm 1 of paper 003 (eq. 40) on planar faces: one local solve in the motion and the positions together.
+
+Where the optimum of :math:`\max_u \min_i g_i(u)` is not smooth -- a hard or soft-linear contact at the
+apex of its cone (zero slip) on its region's boundary circle, the common case on random grasps -- the
+SQP of :mod:`graspkit._alg1_planar` (a quadratic model of each :math:`g_i`) does not converge, and the
+alternation of worst positions and fixed-contact solves crawls.  This module solves, near a start,
+
+.. math:: \max\ t \quad\text{s.t.}\quad \zeta_i(u, x_i) \ge t,\ \ \|x_i\| \le \rho\ \ (i = 1..m),
+          \qquad \|u\| = 1,
+
+in all the variables :math:`(u, x_1, .., x_m, t)`, where :math:`x_i` is the in-face offset of contact
+*i* (:math:`r_i = r_{0i} + x_{i1} o_i + x_{i2} t_i`, eq. 11; for :math:`\rho \le \rho^U` the region is
+the full disc: :mod:`graspkit.contact_regions` refuses larger radii, so no face edge clips it).  On a
+planar face every component of the functional movement (eq. 12) is bilinear in ``u`` and
+:math:`\tilde x_i = (1, x_{i1}, x_{i2})`:
+
+.. math:: d_e = (\varepsilon + \varphi\times r_i)^T e = u^T M_e \tilde x_i,\qquad
+          M_e = \begin{pmatrix} e & 0 & 0\\ r_{0i}\times e & o_i\times e & t_i\times e\end{pmatrix},
+
+for :math:`e = n, o, t`, and the spin :math:`d_s = \varphi^T n`.  Each contact model (eq. 14) is kept
+exact as second-order cones in these components, so a contact at the apex of its cone needs no
+special case: frictionless :math:`d_n - t \ge 0`; hard :math:`d_n - t \ge \mu\|(d_o, d_t)\|`; soft
+elliptic :math:`d_n - t \ge \|(\mu d_o, \mu d_t, \mu_s d_s)\|`; soft linear the hard cone and
+:math:`d_n - t \ge \pm\mu_s d_s`.
+
+Method: the log barrier :math:`t + \tau\,(\sum_j \log s_j + \sum_i \log(\rho^2 - \|x_i\|^2))`
+(:math:`s_j = w_j^2 - \|v_j\|^2` for a cone, :math:`w_j` for a half-space) is maximised by Riemannian
+Newton steps (on the sphere in ``u``, retraction by normalisation, which adds
+:math:`-(u^T\nabla_u)\,I` to the tangent Hessian) with backtracking, while ``tau`` falls from ``tau0``
+to ``tau_min`` (relative to the scale) by ``tau_factor``; the intermediate stages stop at a Newton
+decrement of ``stage_tol * tau``, the last at rounding.  The problem is not concave (the bilinear
+terms; the sphere when :math:`t < 0`): where the Hessian has a non-negative eigenvalue it is shifted by
+twice that eigenvalue plus a floor (a Levenberg step).  The floor is absolute (relative to the scale),
+not relative to the largest eigenvalue: near an apex the barrier's curvature across the cone is
+~1/tau^2, and a shift relative to it stalled the draft of this solver into gradient steps.  A large
+starting weight (1e-3 of the scale) smooths the landscape: the path from it reached higher maxima than
+from 1e-6 on the cases measured (seeded grasp 7 at rho = 1.5: -0.1893647 against -0.2011634) in a
+quarter of the time.  The result is a local maximum, attained up to the barrier's gap; the caller
+recomputes the exact inner maxima at the returned motion (its value is what counts).
+
+References
+----------
+Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (11), (12), (14), (40), Algorithm 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._barrier import _tangent_basis
+
+__all__ = ["JointData", "JointResult", "joint_data", "joint_maximize"]
+
+
+@dataclass(frozen=True, eq=False)
+class JointData:
+    """The constraint rows of the joint problem, one per cone or half-space.
+
+    Attributes
+    ----------
+    contact : ndarray (J,)
+        Contact of each row.
+    normal : ndarray (J, 6, 3)
+        ``w_j + t = u^T normal[j] x~`` (the normal movement, minus or plus the spin term on the two
+        half-spaces of a soft-linear contact).
+    cone : ndarray (J, 3, 6, 3)
+        The cone's vector part ``v_jk = u^T cone[j, k] x~`` (zero rows for a half-space and for the
+        padding of a 2-component cone).
+    soc : ndarray (J,) of bool
+        Cone (True) or half-space.
+    owner : ndarray (m, J)
+        ``owner[i, j] = 1`` when row ``j`` belongs to contact ``i``.
+    """
+
+    contact: np.ndarray
+    normal: np.ndarray
+    cone: np.ndarray
+    soc: np.ndarray
+    owner: np.ndarray
+
+    @property
+    def m(self) -> int:
+        return self.owner.shape[0]
+
+    @property
+    def n_vars(self) -> int:
+        """Ambient variables: u (6), x (2 m), t."""
+        return 7 + 2 * self.m
+
+
+@dataclass(frozen=True)
+class JointResult:
+    """A local maximum of the joint problem: motion ``u`` (unit), offsets ``x`` (m, 2) strictly inside
+    the discs, ``t`` <= min_i zeta_i(u, x_i); Newton ``iterations`` over all stages."""
+
+    u: np.ndarray
+    x: np.ndarray
+    t: float
+    iterations: int
+
+
+def _movement_matrices(r0, n, o, t, e):
+    """M_e of every contact (m, 6, 3): d_e = u^T M_e (1, x1, x2)."""
+    z = np.zeros_like(r0)
+    c0 = np.concatenate([e, np.cross(r0, e)], axis=1)
+    c1 = np.concatenate([z, np.cross(o, e)], axis=1)
+    c2 = np.concatenate([z, np.cross(t, e)], axis=1)
+    return np.stack([c0, c1, c2], axis=2)
+
+
+def joint_data(r0, n, o, t, code, mu, mu_s) -> JointData:
+    """:class:`JointData` of contacts at nominal points ``r0`` with frames ``(n, o, t)`` (each (m, 3)),
+    models ``code`` (0 frictionless, 1 hard, 2 soft elliptic, 3 soft linear) and coefficients (m,)."""
+    r0, n, o, t = (np.asarray(a, dtype=float) for a in (r0, n, o, t))
+    m = len(r0)
+    Mn, Mo, Mt = (_movement_matrices(r0, n, o, t, e) for e in (n, o, t))
+    Ms = np.zeros((m, 6, 3))
+    Ms[:, 3:, 0] = n  # d_s = phi^T n, the same at every point of the face
+    zero = np.zeros((6, 3))
+    contact, normal, cone, soc = [], [], [], []
+    for i in range(m):
+        c = int(code[i])
+        if c == 0:
+            contact.append(i), normal.append(Mn[i]), cone.append([zero, zero, zero]), soc.append(False)
+            continue
+        spin = mu_s[i] * Ms[i] if c == 2 else zero
+        contact.append(i), normal.append(Mn[i]), cone.append([mu[i] * Mo[i], mu[i] * Mt[i], spin]), soc.append(True)
+        if c == 3:
+            for sign in (1.0, -1.0):
+                contact.append(i), normal.append(Mn[i] - sign * mu_s[i] * Ms[i]), cone.append([zero, zero, zero])
+                soc.append(False)
+    contact = np.array(contact)
+    owner = (np.arange(m)[:, None] == contact[None, :]).astype(float)
+    return JointData(contact, np.array(normal), np.array(cone), np.array(soc), owner)
+
+
+def _slacks(D: JointData, u, X, t):
+    """Per row: x~ (J, 3), the normal row applied to x~ (J, 6), w = d_n - t, the cone row applied to x~
+    (J, 3, 6), v (J, 3) and the barrier argument s = w^2 - |v|^2 (cone) or w."""
+    xt = np.concatenate([np.ones((D.m, 1)), X], axis=1)[D.contact]
+    nx = np.einsum("jab,jb->ja", D.normal, xt)
+    w = nx @ u - t
+    vx = np.einsum("jkab,jb->jka", D.cone, xt)
+    v = vx @ u
+    s = np.where(D.soc, w * w - (v * v).sum(axis=1), w)
+    return xt, nx, w, vx, v, s
+
+
+def _disc_slack(X, rho2):
+    return rho2 - (X * X).sum(axis=1)
+
+
+def _barrier_value(D: JointData, u, X, t, tau, rho2) -> float | None:
+    """The barrier objective, or None outside its domain (a cone's w <= 0 included)."""
+    _, _, w, _, _, s = _slacks(D, u, X, t)
+    q = _disc_slack(X, rho2)
+    if w.min() <= 0 or s.min() <= 0 or q.min() <= 0:
+        return None
+    return t + tau * (float(np.log(s).sum()) + float(np.log(q).sum()))
+
+
+def _row_derivatives(D: JointData, u, X, t):
+    """Per row, in the local variables z = (u (6), x_i (2), t): the barrier argument s, its gradient
+    (J, 9) and Hessian (J, 9, 9)."""
+    J = len(D.contact)
+    xt, nx, w, vx, v, s = _slacks(D, u, X, t)
+    gw = np.zeros((J, 9))
+    gw[:, :6] = nx
+    gw[:, 6:8] = np.einsum("jab,a->jb", D.normal[:, :, 1:], u)
+    gw[:, 8] = -1.0
+    gv = np.zeros((J, 3, 9))
+    gv[:, :, :6] = vx
+    gv[:, :, 6:8] = np.einsum("jkab,a->jkb", D.cone[:, :, :, 1:], u)
+    soc = D.soc
+    gs = np.where(soc[:, None], 2 * w[:, None] * gw - 2 * np.einsum("jk,jkn->jn", v, gv), gw)
+    # the bilinear (u, x) block: d2 w / du dx and sum_k v_k d2 v_k / du dx
+    cross = np.where(soc[:, None, None], 2 * w[:, None, None] * D.normal[:, :, 1:]
+                     - 2 * np.einsum("jk,jkab->jab", v, D.cone[:, :, :, 1:]), D.normal[:, :, 1:])
+    Hs = np.zeros((J, 9, 9))
+    Hs[:, :6, 6:8] = cross
+    Hs[:, 6:8, :6] = np.transpose(cross, (0, 2, 1))
+    outer = 2 * np.einsum("jn,jm->jnm", gw, gw) - 2 * np.einsum("jkn,jkm->jnm", gv, gv)
+    Hs += np.where(soc[:, None, None], outer, 0.0)
+    return s, gs, Hs
+
+
+def _barrier_derivatives(D: JointData, u, X, t, tau, rho2):
+    """Ambient gradient and Hessian of the barrier objective in (u, x_1, .., x_m, t)."""
+    s, gs, Hs = _row_derivatives(D, u, X, t)
+    dlog = gs / s[:, None]
+    Hloc = tau * (Hs / s[:, None, None] - np.einsum("jn,jm->jnm", dlog, dlog))
+    gloc = tau * dlog
+    m, E = D.m, D.owner
+    xs = slice(6, 6 + 2 * m)
+    grad = np.empty(D.n_vars)
+    grad[:6] = gloc[:, :6].sum(axis=0)
+    grad[xs] = (E @ gloc[:, 6:8]).ravel()
+    grad[-1] = gloc[:, 8].sum() + 1.0
+    hess = np.zeros((D.n_vars, D.n_vars))
+    hess[:6, :6] = Hloc[:, :6, :6].sum(axis=0)
+    hess[:6, -1] = hess[-1, :6] = Hloc[:, :6, 8].sum(axis=0)
+    hess[-1, -1] = Hloc[:, 8, 8].sum()
+    hux = np.einsum("ij,jab->aib", E, Hloc[:, :6, 6:8]).reshape(6, 2 * m)
+    hess[:6, xs] = hux
+    hess[xs, :6] = hux.T
+    hess[xs, -1] = hess[-1, xs] = (E @ Hloc[:, 6:8, 8]).ravel()
+    # the discs: tau log(rho^2 - |x_i|^2)
+    q = _disc_slack(X, rho2)
+    gq = -2 * X / q[:, None]
+    grad[xs] += tau * gq.ravel()
+    hxx = np.einsum("ij,jab->iab", E, Hloc[:, 6:8, 6:8])
+    hxx += tau * (-2 * np.eye(2)[None] / q[:, None, None] - np.einsum("ia,ib->iab", gq, gq))
+    for i in range(m):
+        hess[6 + 2 * i:8 + 2 * i, 6 + 2 * i:8 + 2 * i] = hxx[i]
+    return grad, hess
+
+
+def _newton_direction(grad, hess, u, floor):
+    """The shifted Riemannian Newton direction in the ambient variables and its decrement g^T d."""
+    nv = len(grad)
+    Z = np.zeros((nv, nv - 1))
+    Z[:6, :5] = _tangent_basis(u)
+    Z[6:, 5:] = np.eye(nv - 6)
+    H = Z.T @ hess @ Z
+    H[:5, :5] -= float(u @ grad[:6]) * np.eye(5)  # the retraction's curvature on the sphere
+    g = Z.T @ grad
+    ev, vec = np.linalg.eigh(0.5 * (H + H.T))
+    shift = 0.0 if ev.max() < -floor else 2.0 * max(float(ev.max()), 0.0) + floor
+    d = vec @ ((vec.T @ g) / (shift - ev))
+    return Z @ d, float(g @ d)
+
+
+def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
+    """Newton steps on the barrier at weight ``tau`` until the decrement is below ``tol``; returns
+    (u, X, t, iterations)."""
+    f0 = _barrier_value(D, u, X, t, tau, rho2)
+    for it in range(max_iter):
+        grad, hess = _barrier_derivatives(D, u, X, t, tau, rho2)
+        dz, dec = _newton_direction(grad, hess, u, floor)
+        if not dec > tol:
+            return u, X, t, it
+        step = 1.0
+        while step > 1e-20:
+            un = u + step * dz[:6]
+            un = un / np.linalg.norm(un)
+            Xn = X + step * dz[6:-1].reshape(D.m, 2)
+            tn = t + step * dz[-1]
+            fn = _barrier_value(D, un, Xn, tn, tau, rho2)
+            if fn is not None and (fn >= f0 + 0.25 * step * dec or (step < 1e-12 and fn >= f0)):
+                break
+            step *= 0.5
+        else:
+            return u, X, t, it
+        u, X, t, f0 = un, Xn, tn, fn
+    return u, X, t, max_iter
+
+
+def joint_maximize(D: JointData, u0, X0, rho: float, scale: float, *, tau0: float = 1e-3, tau_min: float = 1e-13,
+                   tau_factor: float = 10.0, stage_tol: float = 1e-2, floor: float = 1e-6, max_iter: int = 60,
+                   shrink: float = 1e-6) -> JointResult:
+    """A local maximum of the joint problem (module docstring) from the motion ``u0`` and offsets ``X0``
+    (m, 2), pulled ``shrink`` (relative) inside the discs of radius ``rho`` > 0; ``t`` starts strictly
+    feasible.  Weights ``tau0``, ``tau_min`` and the shift's ``floor`` are relative to ``scale``."""
+    u = np.asarray(u0, dtype=float)
+    u = u / np.linalg.norm(u)
+    X = np.array(X0, dtype=float).reshape(D.m, 2)
+    nr = np.linalg.norm(X, axis=1, keepdims=True)
+    inner = rho * (1.0 - shrink)
+    X = np.where(nr > inner, X * (inner / np.where(nr > 0, nr, 1.0)), X)
+    rho2 = rho * rho
+    tau = tau0 * scale
+    _, _, w, _, v, _ = _slacks(D, u, X, 0.0)
+    t = float(np.where(D.soc, w - np.linalg.norm(v, axis=1), w).min()) - (len(D.contact) + 1) * tau
+    total = 0
+    while True:
+        last = tau <= tau_min * scale * (1.0 + 1e-9)
+        u, X, t, it = _newton_stage(D, u, X, t, tau, rho2, floor * scale, 1e-15 * scale if last else stage_tol * tau,
+                                    max_iter)
+        total += it
+        if last:
+            return JointResult(u, X, float(t), total)
+        tau = max(tau / tau_factor, tau_min * scale)
