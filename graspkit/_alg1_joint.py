@@ -35,7 +35,8 @@ not relative to the largest eigenvalue: near an apex the barrier's curvature acr
 ~1/tau^2, and a shift relative to it stalled the draft of this solver into gradient steps.  A large
 starting weight (1e-3 of the scale) smooths the landscape: the path from it reached higher maxima than
 from 1e-6 on the cases measured (seeded grasp 7 at rho = 1.5: -0.1893647 against -0.2011634) in a
-quarter of the time.  The result is a local maximum, attained up to the barrier's gap; the caller
+quarter of the time.  Several starts run side by side, stage by stage (:func:`joint_maximize_many`):
+a lane that meets another at the same weight is dropped, one that crawls stops.  The result is a local maximum, attained up to the barrier's gap; the caller
 recomputes the exact inner maxima at the returned motion (its value is what counts).
 
 References
@@ -51,7 +52,7 @@ import numpy as np
 
 from ._barrier import _tangent_basis
 
-__all__ = ["JointData", "JointResult", "joint_data", "joint_maximize"]
+__all__ = ["JointData", "JointResult", "joint_data", "joint_maximize", "joint_maximize_many"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,12 +94,14 @@ class JointData:
 @dataclass(frozen=True)
 class JointResult:
     """A local maximum of the joint problem: motion ``u`` (unit), offsets ``x`` (m, 2) strictly inside
-    the discs, ``t`` <= min_i zeta_i(u, x_i); Newton ``iterations`` over all stages."""
+    the discs, ``t`` <= min_i zeta_i(u, x_i); Newton ``iterations`` over all stages; ``stalled``: the
+    solve stopped at a stage's iteration limit (a crawl), at its current point."""
 
     u: np.ndarray
     x: np.ndarray
     t: float
     iterations: int
+    stalled: bool = False
 
 
 def _movement_matrices(r0, n, o, t, e):
@@ -257,28 +260,62 @@ def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
     return u, X, t, max_iter
 
 
-def joint_maximize(D: JointData, u0, X0, rho: float, scale: float, *, tau0: float = 1e-3, tau_min: float = 1e-13,
-                   tau_factor: float = 10.0, stage_tol: float = 1e-2, floor: float = 1e-6, max_iter: int = 60,
-                   shrink: float = 1e-6) -> JointResult:
-    """A local maximum of the joint problem (module docstring) from the motion ``u0`` and offsets ``X0``
-    (m, 2), pulled ``shrink`` (relative) inside the discs of radius ``rho`` > 0; ``t`` starts strictly
-    feasible.  Weights ``tau0``, ``tau_min`` and the shift's ``floor`` are relative to ``scale``."""
+def _start(D: JointData, u0, X0, rho: float, tau: float, shrink: float):
+    """The starting point: ``u0`` normalised, ``X0`` pulled ``shrink`` (relative) inside the discs, ``t``
+    strictly feasible ((J + 1) tau below the lowest slack)."""
     u = np.asarray(u0, dtype=float)
     u = u / np.linalg.norm(u)
     X = np.array(X0, dtype=float).reshape(D.m, 2)
     nr = np.linalg.norm(X, axis=1, keepdims=True)
     inner = rho * (1.0 - shrink)
     X = np.where(nr > inner, X * (inner / np.where(nr > 0, nr, 1.0)), X)
-    rho2 = rho * rho
-    tau = tau0 * scale
     _, _, w, _, v, _ = _slacks(D, u, X, 0.0)
     t = float(np.where(D.soc, w - np.linalg.norm(v, axis=1), w).min()) - (len(D.contact) + 1) * tau
-    total = 0
+    return u, X, t
+
+
+def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0: float = 1e-4, tau_min: float = 1e-13,
+                        tau_factor: float = 10.0, stage_tol: float = 1e-2, floor: float = 1e-6, max_iter: int = 60,
+                        shrink: float = 1e-6, merge: float = 1e-5) -> list[JointResult | None]:
+    """:func:`joint_maximize` from several starts (rows of ``U0`` (N, 6), ``X0`` (N, m, 2)), stage by
+    stage: after each stage a lane within ``merge`` (in ``u``, and relative to ``rho`` in every offset)
+    of an earlier lane at the same weight follows the same central path from there on, and is
+    dropped (its entry in the returned list is None); a lane that reaches a stage's ``max_iter``
+    crawls (shifted steps along a ridge) and stops where it is (``stalled``: on seeded grasps 0-59
+    that changed no value, and cut seeded grasp 10 at rho = 1.5 from 1.9 s to 0.4 s)."""
+    rho2 = rho * rho
+    tau = tau0 * scale
+    lanes = [list(_start(D, u0, x0, rho, tau, shrink)) + [0] for u0, x0 in zip(U0, X0)]
+    live = list(range(len(lanes)))
+    done: list[int] = []  # lanes stopped at a stage's iteration limit (a crawl): their current points
     while True:
         last = tau <= tau_min * scale * (1.0 + 1e-9)
-        u, X, t, it = _newton_stage(D, u, X, t, tau, rho2, floor * scale, 1e-15 * scale if last else stage_tol * tau,
-                                    max_iter)
-        total += it
-        if last:
-            return JointResult(u, X, float(t), total)
+        tol = 1e-15 * scale if last else stage_tol * tau
+        stalled = []
+        for k in live:
+            u, X, t, n = lanes[k]
+            u, X, t, it = _newton_stage(D, u, X, t, tau, rho2, floor * scale, tol, max_iter)
+            lanes[k] = [u, X, t, n + it]
+            if it >= max_iter:
+                stalled.append(k)
+        kept: list[int] = []
+        for k in live:
+            if k in stalled:
+                continue
+            u, X = lanes[k][0], lanes[k][1]
+            if not any(np.abs(u - lanes[j][0]).max() <= merge and np.abs(X - lanes[j][1]).max() <= merge * rho for j in kept):
+                kept.append(k)
+        live = kept
+        done += stalled
+        if last or not live:
+            return [JointResult(lanes[k][0], lanes[k][1], float(lanes[k][2]), lanes[k][3], k in done)
+                    if k in live or k in done else None for k in range(len(lanes))]
         tau = max(tau / tau_factor, tau_min * scale)
+
+
+def joint_maximize(D: JointData, u0, X0, rho: float, scale: float, **kw) -> JointResult:
+    """A local maximum of the joint problem (module docstring) from the motion ``u0`` and offsets ``X0``
+    (m, 2), pulled ``shrink`` (relative) inside the discs of radius ``rho`` > 0; ``t`` starts strictly
+    feasible.  Weights ``tau0``, ``tau_min`` and the shift's ``floor`` are relative to ``scale``
+    (keywords of :func:`joint_maximize_many`)."""
+    return joint_maximize_many(D, np.asarray(u0, dtype=float)[None], np.asarray(X0, dtype=float)[None], rho, scale, **kw)[0]

@@ -847,17 +847,22 @@ def _joint(P: _Problem):
     return D
 
 
-def _joint_polish(P: _Problem, rho: float, u0: np.ndarray, x0: np.ndarray):
-    """The joint local solve of eq. (40) (:func:`graspkit._alg1_joint.joint_maximize`) from motion
-    ``u0`` and offsets ``x0``, then the exact inner maxima at its motion: (u, value, g, x), the value
-    the one attained (min_i exact g_i(u)), not the solver's."""
-    best = None
+def _joint_polish(P: _Problem, rho: float, starts: list) -> list:
+    """The joint local solves of eq. (40) (:func:`graspkit._alg1_joint.joint_maximize_many`) from the
+    ``starts`` (motion, offsets or None for the worst ones), side by side (a lane that meets another
+    is dropped), from each starting weight of ``_JOINT_TAU0``; then the exact inner maxima at their
+    motions: a list of (u, value, g, x), the value the one attained (min_i exact g_i(u)), not the
+    solver's."""
+    U0 = np.array([u for u, _ in starts])
+    need = [k for k, (_, x) in enumerate(starts) if x is None]
+    X0 = np.array([x if x is not None else np.zeros((len(P.r0), 2)) for _, x in starts])
+    if need:
+        X0[need] = _margins(P, U0[need], rho)[1]
+    ends = []
     for tau0 in _JOINT_TAU0:
-        jr = _alg1_joint.joint_maximize(_joint(P), u0, x0, rho, P.scale, tau0=tau0)
-        G, X = _margins(P, jr.u[None], rho)
-        if best is None or float(G.min()) > best[1]:
-            best = (jr.u, float(G.min()), G[0], X[0])
-    return best
+        ends += [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), U0, X0, rho, P.scale, tau0=tau0) if r is not None]
+    G, X = _margins(P, np.array(ends), rho)
+    return [(u, float(G[k].min()), G[k], X[k]) for k, u in enumerate(ends)]
 
 
 def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
@@ -893,10 +898,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
                 loose.append((sq.u[k], sq.x[k]))
     if not loose:
         return best, ends, [], method
-    for u0, x0 in loose:
-        if x0 is None:
-            x0 = _margins(P, u0[None], rho)[1][0]
-        cand = _joint_polish(P, rho, u0, x0)
+    for cand in _joint_polish(P, rho, loose):
         if cand[1] > best[1]:
             best = cand
     return best, ends, [], "sample+sqp+joint"

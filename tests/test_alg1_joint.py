@@ -206,3 +206,20 @@ def test_seeded_cases_rise(index, rho, before, reached):
     # attained: zeta_i recomputed from the definitions at the returned motion and contacts, in the discs
     assert attained_zeta(g, res.motion, res.worst_contacts).min() == pytest.approx(res.zeta_star, abs=1e-9)
     assert np.linalg.norm(res.worst_contacts - g.positions, axis=1).max() <= rho * (1 + 1e-12)
+
+
+def test_lanes_side_by_side_are_the_lone_runs(grasp7_end):
+    # joint_maximize_many: a lane that meets an earlier one is dropped (None); the others end where
+    # they end alone
+    P, rho, res, _, _, _ = grasp7_end
+    U0, X0, _ = _starts(P, rho)
+    D = _data(P)
+    U = np.vstack([U0, U0[:1]])  # the first start twice
+    X = np.concatenate([X0, X0[:1]])
+    many = J.joint_maximize_many(D, U, X, rho, P.scale, tau0=1e-4)
+    assert many[-1] is None and many[0] is not None
+    for k, r in enumerate(many):
+        if r is not None:
+            alone = J.joint_maximize(D, U[k], X[k], rho, P.scale, tau0=1e-4)
+            assert np.allclose(r.u, alone.u, atol=1e-12) and r.t == pytest.approx(alone.t, abs=1e-12)
+    assert np.allclose(many[0].u, res.u, atol=1e-12)
