@@ -276,13 +276,15 @@ def _start(D: JointData, u0, X0, rho: float, tau: float, shrink: float):
 
 def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0: float = 1e-4, tau_min: float = 1e-13,
                         tau_factor: float = 10.0, stage_tol: float = 1e-2, floor: float = 1e-6, max_iter: int = 60,
-                        shrink: float = 1e-6, merge: float = 1e-5) -> list[JointResult | None]:
+                        shrink: float = 1e-6, merge: float = 1e-5, known=(), meet: float = 1e-4) -> list[JointResult | None]:
     """:func:`joint_maximize` from several starts (rows of ``U0`` (N, 6), ``X0`` (N, m, 2)), stage by
     stage: after each stage a lane within ``merge`` (in ``u``, and relative to ``rho`` in every offset)
     of an earlier lane at the same weight follows the same central path from there on, and is
     dropped (its entry in the returned list is None); a lane that reaches a stage's ``max_iter``
     crawls (shifted steps along a ridge) and stops where it is (``stalled``: on seeded grasps 0-59
-    that changed no value, and cut seeded grasp 10 at rho = 1.5 from 1.9 s to 0.4 s)."""
+    that changed no value, and cut seeded grasp 10 at rho = 1.5 from 1.9 s to 0.4 s); a lane within
+    ``meet`` of a motion in ``known`` (the caller's converged end points, their values recorded) is
+    dropped too."""
     rho2 = rho * rho
     tau = tau0 * scale
     lanes = [list(_start(D, u0, x0, rho, tau, shrink)) + [0] for u0, x0 in zip(U0, X0)]
@@ -300,7 +302,7 @@ def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0:
                 stalled.append(k)
         kept: list[int] = []
         for k in live:
-            if k in stalled:
+            if k in stalled or any(np.abs(lanes[k][0] - e).max() <= meet for e in known):
                 continue
             u, X = lanes[k][0], lanes[k][1]
             if not any(np.abs(u - lanes[j][0]).max() <= merge and np.abs(X - lanes[j][1]).max() <= merge * rho for j in kept):

@@ -54,8 +54,10 @@ positions (:mod:`graspkit._alg1_joint`: every contact's cone kept exact as secon
 bilinear movement components, a log-barrier Riemannian Newton method; its value is the exact
 :math:`\min_i g_i` at its motion; ``method = "sample+sqp+joint"``); so is a dropped candidate within
 ``_JOINT_BAND`` of the best (the SQP's model, which dropped it, fails at such points: seeded grasp 40
-at ``rho = 1``).  On the 180 seeded cases of grasps 0-59 this reached values up to 1.1e-2 higher than
-the alternating ascent it replaced (never lower) in a fraction of the time.  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
+at ``rho = 1``).  On the 180 seeded cases of grasps 0-59 at ``rho`` in {0.5, 1.5, 2.5} this reached
+values up to 1.1e-2 higher than the alternating ascent it replaced (26 cases rose by more than 1e-9,
+none fell by more than 6e-12), and on the 100 of them where the SQP leaves a start unconverged the
+run took 3.1 times less on average (no case slower).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
 force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
 (``method = "force-closure"``; no sample).  The ascent (the only local method on curved regions)
 alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
@@ -830,7 +832,8 @@ _PLANAR_NONSMOOTH = "joint"
 #: value, and not at a converged end point, is polished by the joint solver too; -1 disables.  Seeded
 #: grasp 40 at rho = 1: the start dropped 6.1e-4 below reaches 1.9e-4 above the best (the rotated
 #: grasp's value), grasp 53 at 1.5 one 9.2e-5 below reaches 8.8e-4 above; on the wedge the dropped
-#: starts within 1e-3 end where a converged one is, the others (2.6e-3 .. 4.1e-3 below) all lower.
+#: starts within 1e-3 end where a converged one is, the others (2.6e-3 .. 4.1e-3 below) all lower
+#: (the cost of this: one joint solve on the wedge at rho = 2 and 3, zeta*(2) warm 15 -> 27 ms).
 _JOINT_BAND = 1e-3
 #: Planar faces: the starting barrier weights of the joint solver (relative to the scale), one run
 #: each, the best kept.  1e-4: from 1e-2 and 1e-3 the path drifted to lower maxima (seeded grasp 43 at
@@ -847,10 +850,11 @@ def _joint(P: _Problem):
     return D
 
 
-def _joint_polish(P: _Problem, rho: float, starts: list) -> list:
+def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndarray] = ()) -> list:
     """The joint local solves of eq. (40) (:func:`graspkit._alg1_joint.joint_maximize_many`) from the
     ``starts`` (motion, offsets or None for the worst ones), side by side (a lane that meets another
-    is dropped), from each starting weight of ``_JOINT_TAU0``; then the exact inner maxima at their
+    is dropped, so is one that reaches a motion in ``known``), from each starting weight of
+    ``_JOINT_TAU0``; then the exact inner maxima at their
     motions: a list of (u, value, g, x), the value the one attained (min_i exact g_i(u)), not the
     solver's."""
     U0 = np.array([u for u, _ in starts])
@@ -860,7 +864,10 @@ def _joint_polish(P: _Problem, rho: float, starts: list) -> list:
         X0[need] = _margins(P, U0[need], rho)[1]
     ends = []
     for tau0 in _JOINT_TAU0:
-        ends += [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), U0, X0, rho, P.scale, tau0=tau0) if r is not None]
+        ends += [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), U0, X0, rho, P.scale, tau0=tau0, known=known)
+                 if r is not None]
+    if not ends:
+        return []
     G, X = _margins(P, np.array(ends), rho)
     return [(u, float(G[k].min()), G[k], X[k]) for k, u in enumerate(ends)]
 
@@ -898,7 +905,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
                 loose.append((sq.u[k], sq.x[k]))
     if not loose:
         return best, ends, [], method
-    for cand in _joint_polish(P, rho, loose):
+    for cand in _joint_polish(P, rho, loose, ends):
         if cand[1] > best[1]:
             best = cand
     return best, ends, [], "sample+sqp+joint"
