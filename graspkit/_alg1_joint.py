@@ -241,6 +241,8 @@ def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
     f0 = _barrier_value(D, u, X, t, tau, rho2)
     for it in range(max_iter):
         grad, hess = _barrier_derivatives(D, u, X, t, tau, rho2)
+        if not (np.isfinite(grad).all() and np.isfinite(hess).all()):  # a degenerate point: stop there
+            return u, X, t, it
         dz, dec = _newton_direction(grad, hess, u, floor)
         if not dec > tol:
             return u, X, t, it

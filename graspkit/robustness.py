@@ -905,7 +905,11 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
                 loose.append((sq.u[k], sq.x[k]))
     if not loose:
         return best, ends, [], method
-    for cand in _joint_polish(P, rho, loose, ends):
+    try:
+        polished = _joint_polish(P, rho, loose, ends)
+    except np.linalg.LinAlgError:  # pragma: no cover - not met on grasps 0-59; the former polish instead
+        return best, ends, [u for u, _ in loose], method + "+alternating-ascent"
+    for cand in polished:
         if cand[1] > best[1]:
             best = cand
     return best, ends, [], "sample+sqp+joint"
