@@ -3,19 +3,18 @@ zeta* as a much denser and slower run, and the value is attained.
 
 The faster path (a coarser circle search when screening the sphere sample, the SQP of
 graspkit._alg1_planar polishing all candidates at once and dropping the clearly beaten ones, the
-alternating ascent only where the SQP does not converge, the later fixed-contact barrier solves of an
+joint solver of graspkit._alg1_joint only where the SQP does not converge, the later fixed-contact barrier solves of an
 ascent started at a small barrier weight, and the rho-independent seeds shared by calls on the same
 grasp) must not change the answer: it is compared to 1e-9 with a run of 6000 sample directions and 12
 polished candidates, on the wedge of paper 003 (several rho and kappa) and on seeded random planar
 grasps, and the value is recomputed from the definitions (grasp matrix blocks and ``contacts.zeta``) at
 the returned motion and worst-case contacts, which must lie in the regions.
 
-Known limit (not asserted here): ``_seeded_grasp(7)`` at rho = 1.5 misses the basin of a maximum about
-9e-3 higher that a dense run finds (-0.191029 against -0.200266; the previous implementation had
--0.201192 by default and -0.198199 densely; the verdict is the same).  The local solvers are the weak
-point there, not the sample: the optimum is non-smooth (one hard or soft-linear contact active, at
-the apex of its cone on its region's boundary), where the SQP does not converge and the alternating
-ascent crawls.  (``_seeded_grasp(3)`` at rho = 1.5, the other case listed here before, now
+Former limit: ``_seeded_grasp(7)`` at rho = 1.5 missed the basin of a maximum about 9e-3 higher that a
+dense run found (-0.191029 against -0.200266): the optimum is non-smooth (a hard or soft-linear contact
+at the apex of its cone on its region's boundary), where the SQP does not converge and the alternating
+ascent, the polish there, crawled.  The joint solver of graspkit._alg1_joint that replaced it reaches
+-0.1893647 by default and densely (tests/test_alg1_joint.py).  (``_seeded_grasp(3)`` at rho = 1.5
 reaches 0.271554 by default, above both runs of the previous implementation, 0.247073 and 0.266543.)
 Algorithm 1 is not certified globally optimal at rho > 0.
 """
