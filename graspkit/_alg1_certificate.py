@@ -96,15 +96,13 @@ def certified(P, rho: float, res, rtol: float, budget: int):
         u = u / np.linalg.norm(u)
         G, X = rb._margins(P, u[None], rho)
         cand = (u, float(G.min()), G[0], X[0])
-        # polished as Algorithm 1 polishes its starts: the SQP, and the alternating ascent where it
-        # does not converge (the value is attained; it is a local maximum from this start)
-        sq = rb._faces.sqp(rb._face_data(P), u[None], rho, P.scale)
-        if float(sq.value[0]) > cand[1]:
-            cand = (sq.u[0], float(sq.value[0]), sq.g[0], sq.x[0])
-        if not sq.converged[0]:
-            up, val, g, x = rb._ascend(P, cand[0], rho, 200, 1e-15 * P.scale)
-            if val > cand[1]:
-                cand = (up, val, g, x)
+        # polished as Algorithm 1 polishes its starts (the SQP, and the joint solver where it does not
+        # converge); the value is attained, a local maximum from this start
+        best, _, left, _ = rb._planar_polish(P, rho, u[None])
+        polished = ([best] if best is not None else []) + [rb._ascend(P, w, rho, 200, 1e-15 * P.scale) for w in left]
+        for c in polished:
+            if c[1] > cand[1]:
+                cand = c
         out = rb._result(P, rho, tol, *cand, res.method + "+certify")
         ok, _ = _attained(P, rho, out)
         return dataclasses.replace(out, verdict_certified=ok, certificate=(
