@@ -1012,7 +1012,7 @@ def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndar
     return [(u, float(G[k].min()), G[k], X[k]) for k, u in enumerate(ends)]
 
 
-def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
+def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
@@ -1038,7 +1038,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
             best = cand
     if _PLANAR_NONSMOOTH == "ascent":  # the former polish
         return best, ends, [u for u, _ in loose], method + ("+alternating-ascent" if loose else "")
-    if _JOINT_BAND >= 0.0 and best is not None:
+    if band and _JOINT_BAND >= 0.0 and best is not None:
         for k in np.flatnonzero(sq.abandoned):
             if float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale and \
                     all(float(np.linalg.norm(sq.u[k] - e)) > 1e-4 for e in ends):
@@ -1056,7 +1056,9 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray):
 
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
-          max_iter: int, marginal_tol: float) -> RobustnessResult:
+          max_iter: int, marginal_tol: float, joint_band: bool = True) -> RobustnessResult:
+    """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
+    joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces)."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1091,7 +1093,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        best, ends, starts, method = _planar_polish(P, rho, np.array(starts))
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band)
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:
@@ -1415,7 +1417,9 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     if own:
         P.seeds[skey] = motion[None]
     try:
-        return _zeta(P, rho, **zkw)
+        # no joint solves from the SQP's dropped starts (_JOINT_BAND: they raise a value by ~1e-3 at
+        # most, and on the wedge they cost the check 40 %: 82 -> 116 ms of one-thread CPU for rho^s)
+        return _zeta(P, rho, **zkw, joint_band=False)
     finally:
         if own:
             del P.seeds[skey]
@@ -1855,6 +1859,7 @@ def rho_s_curve(
     upper: float | None = None,
     regions: Sequence[Any] | None = None,
     progress: Callable[[int, int, float, float], None] | None = None,
+    check: bool | None = None,
     **kw: Any,
 ) -> RhoSCurve:
     r"""Algorithm 3: the :math:`\rho^s`-:math:`\kappa` curve and its limit :math:`\kappa\to\infty`.
@@ -1871,6 +1876,12 @@ def rho_s_curve(
         As :func:`rho_s`.
     progress : callable, optional
         Called as ``progress(k, total, kappa, rho_s)`` after each point (the CLI prints to stderr).
+    check : bool, optional
+        Run :func:`rho_s`'s Algorithm-1 check at every point (``rho_s(..., check=True)``, its default
+        for a single call).  Default: on with a curved region (there it corrects the pipe's
+        :math:`\rho^s` at :math:`\kappa = 7.857`), off on planar faces (on the wedge it adds ~25 % to
+        the curve, one run of Algorithm 1 per point, and it changed no value of the curves tested; the
+        curve then keeps only the weaker safety net of its monotone carry-over below).
     **kw
         Passed to :func:`rho_s` (``method``, ``seed``, ...).
 
@@ -1879,6 +1890,8 @@ def rho_s_curve(
     RhoSCurve
     """
     grasp, regs = _resolve(source, regions)
+    if check is None:
+        check = not all(isinstance(r, PlanarRegion) for r in regs)
     if kappas is None:
         kmax = _check_kappa(kappa_max)
         if not isinstance(points, (int, np.integer)) or points < 1:
@@ -1890,7 +1903,7 @@ def rho_s_curve(
     lim = np.zeros(len(grid), dtype=bool)
     carried = np.zeros(len(grid), dtype=bool)
     for k, kap in enumerate(grid):
-        r = rho_s(grasp, float(kap), regions=regs, upper=upper, **kw)
+        r = rho_s(grasp, float(kap), regions=regs, upper=upper, check=check, **kw)
         vals[k], lim[k] = r.rho_s, r.limited_by_rho_U
         if progress is not None:
             progress(k + 1, len(grid), float(kap), r.rho_s)
@@ -1904,7 +1917,7 @@ def rho_s_curve(
         elif vals[k] < low:
             low, low_lim = vals[k], lim[k]
     fg = frictionless_grasp(grasp)
-    rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), **kw)
+    rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), check=check, **kw)
     return RhoSCurve(
         kappa=grid,
         rho_s=vals,
