@@ -139,6 +139,7 @@ Y. Zheng and W.-H. Qian, "Coping with the grasping uncertainties in force-closur
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import weakref
 from collections import OrderedDict
@@ -491,9 +492,9 @@ def _run_lanes(P: _Problem, rho: float, lanes: list) -> list:
     return out
 
 
-#: The barrier weights of graspkit._barrier.maximize_on_sphere's defaults (a _BarrierRequest's options
-#: override them).
-_BARRIER_DEFAULTS = {"tau0": 1e-2, "tau_min": 1e-13}
+#: The barrier weights of graspkit._barrier.maximize_on_sphere's defaults, read from its signature (a
+#: _BarrierRequest's options override them).
+_BARRIER_DEFAULTS = {name: inspect.signature(maximize_on_sphere).parameters[name].default for name in ("tau0", "tau_min")}
 
 
 @dataclass(frozen=True, eq=False)
