@@ -976,6 +976,12 @@ _PLANAR_NONSMOOTH = "joint"
 #: starts within 1e-3 end where a converged one is, the others (2.6e-3 .. 4.1e-3 below) all lower
 #: (the cost of this: one joint solve on the wedge at rho = 2 and 3, zeta*(2) warm 15 -> 27 ms).
 _JOINT_BAND = 1e-3
+#: ... and only when its SQP end point is farther than this (a distance of unit motions) from every
+#: converged end point: on the wedge at rho = 2 and 3 the dropped start's end is 0.047 and 0.083 from
+#: the converged optimum and its joint solve returns there (zeta*(2) warm 30 -> 16 ms with 0.1); the
+#: starts that rise on grasps 40 and 53 end 0.13-0.41 away.  0.1 against 1e-4 changed no value on
+#: the 188 cases of the wedge and seeded grasps 0-59 x rho 0.5/1.5/2.5 (/tmp harness, not shipped).
+_JOINT_BAND_NEAR = 0.1
 #: Planar faces: the starting barrier weights of the joint solver (relative to the scale), one run
 #: each, the best kept.  1e-4: from 1e-2 and 1e-3 the path drifted to lower maxima (seeded grasp 43 at
 #: 2.5: 0.2798245 against 0.2824099 from the SQP's end point at 0.2815533), from 1e-5 and less Newton
@@ -1042,7 +1048,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     if band and _JOINT_BAND >= 0.0 and best is not None:
         for k in np.flatnonzero(sq.abandoned):
             if float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale and \
-                    all(float(np.linalg.norm(sq.u[k] - e)) > 1e-4 for e in ends):
+                    all(float(np.linalg.norm(sq.u[k] - e)) > _JOINT_BAND_NEAR for e in ends):
                 loose.append((sq.u[k], sq.x[k]))
     if not loose:
         return best, ends, [], method
