@@ -1177,7 +1177,8 @@ def zeta_star(
     random_starts : int, default 200
         Extra seeded random sample points.
     n_polish : int, default 4
-        Best distinct candidates polished by the alternating ascent.
+        Best distinct candidates polished locally (planar faces: the SQP, then the joint solver where it
+        does not converge; curved regions: the alternating ascent).
     max_iter : int, default 200
         Iterations of each ascent.
     marginal_tol : float, default 1e-9
