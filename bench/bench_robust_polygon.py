@@ -10,26 +10,19 @@ the paper's procedures run on them, in one process.
 Cases: examples/quadrilateral.yaml and seeded random polygon grasps (tests/test_robust_polygon.py).
 Best CPU time of --repeat runs.
 
-Run:  .venv/bin/python bench/bench_robust_polygon.py [--repeat R]
+Run:  .venv/bin/python bench/bench_robust_polygon.py [--repeat R]   (it reuses the brute force and the random
+grasps of tests/test_robust_polygon.py, so it needs the test extra: ``bash scripts/setup.sh test``)
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
+from _timing import best_cpu
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _best(f, repeat: int):
-    out, best = None, float("inf")
-    for _ in range(repeat):
-        t = time.process_time()
-        out = f()
-        best = min(best, time.process_time() - t)
-    return out, best
 
 
 def _bisection(gf, upper: float, tol: float):
@@ -70,12 +63,12 @@ def main() -> None:
     for name, gf in cases:
         rU = rho_upper(contact_regions(gf))
         rho = 0.3 * rU
-        ex, t_ex = _best(lambda: rb.zeta_star(gf, rho), args.repeat)
-        smp, t_smp = _best(lambda: float(_margins_brute(gf, U, rho).max()), args.repeat)
-        rs, t_rs = _best(lambda: rb.rho_s(gf), args.repeat)
+        ex, t_ex = best_cpu(lambda: rb.zeta_star(gf, rho), args.repeat)
+        smp, t_smp = best_cpu(lambda: float(_margins_brute(gf, U, rho).max()), args.repeat)
+        rs, t_rs = best_cpu(lambda: rb.rho_s(gf), args.repeat)
         if rs.rho_s > 0 and not rs.limited_by_rho_U:
-            b4, t_b4 = _best(lambda: _bisection(gf, rU, 1e-4), 1)
-            b9, t_b9 = _best(lambda: _bisection(gf, rU, 1e-9), 1)
+            b4, t_b4 = best_cpu(lambda: _bisection(gf, rU, 1e-4), 1)
+            b9, t_b9 = best_cpu(lambda: _bisection(gf, rU, 1e-9), 1)
             assert abs(b9 - rs.rho_s) < 1e-8, (b9, rs.rho_s)
             bis = f"{t_b4 * 1e3:11.1f} {t_b4 / t_rs:6.0f} {t_b9 * 1e3:11.1f} {t_b9 / t_rs:6.0f}"
         else:

@@ -13,19 +13,11 @@ from __future__ import annotations
 
 import argparse
 import re
-import time
 from pathlib import Path
 
+from _timing import best_cpu
+
 EX = Path(__file__).resolve().parents[1] / "examples"
-
-
-def _best(f, repeat: int):
-    out, best = None, float("inf")
-    for _ in range(repeat):
-        t = time.process_time()
-        out = f()
-        best = min(best, time.process_time() - t)
-    return out, best
 
 
 def main() -> None:
@@ -45,8 +37,8 @@ def main() -> None:
     print(f"{'case':>9} {'rho':>7} {'alone ms':>9} {'certify ms':>11} {'ratio':>7}  verdict            proven  solves  rho^s >=")
     for name, src, rho in cases:
         rb.zeta_star(src, rho)  # warm the seeds
-        plain, t0 = _best(lambda: rb.zeta_star(src, rho), args.repeat)
-        res, t1 = _best(lambda: rb.zeta_star(src, rho, certify=1e-3), args.repeat)
+        plain, t0 = best_cpu(lambda: rb.zeta_star(src, rho), args.repeat)
+        res, t1 = best_cpu(lambda: rb.zeta_star(src, rho, certify=1e-3), args.repeat)
         m = re.search(r"(\d+) solves", res.certificate)
         verdict = "force-closure" if res.force_closure else "not force-closure"
         print(f"{name:>9} {rho:7.4f} {t0 * 1e3:9.1f} {t1 * 1e3:11.1f} {t1 / t0:7.1f}  {verdict:<18} {str(res.verdict_certified):<7}"
