@@ -561,8 +561,16 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             pred = np.where(bad, 0.0, pred)
             d = np.where(bad[:, None], 0.0, d)
         # converged: no predicted gain; or the steps failed down to a tiny radius with a gain predicted
-        # at the level of rounding
-        stop = (pred <= tol * scale) | (np.linalg.norm(d, axis=1) <= 1e-13) | ((radius[idx] < 1e-12) & (pred <= 1e-12 * scale))
+        # at the level of rounding.  A predicted gain below -1e-9 x scale is not a convergence: the
+        # exact subproblem's gain is >= 0 (d = 0 is feasible), so it is the rounding of an
+        # ill-conditioned one (a nearly linear model: B's smallest eigenvalue at its floor, a step of
+        # ~1e9); the lane steps on, within its trust radius.  Flagged converged, such a point was not
+        # stationary (seeded grasp 36 at rho 0.5: 2-4 of every 24 random starts, from whose ends the
+        # joint solver rose by 0.3-0.85, KKT residuals ~1 x scale) and lowered the bar for abandoning
+        # the other starts.
+        sane = pred >= -1e-9 * scale
+        stop = sane & ((pred <= tol * scale) | (np.linalg.norm(d, axis=1) <= 1e-13) |
+                       ((radius[idx] < 1e-12) & (pred <= 1e-12 * scale)))
         if stop.any():
             ok = np.all(sm | (lq <= 1e-12), axis=1) & ~bad
             conv[idx[stop]] = ok[stop]

@@ -113,6 +113,32 @@ def test_sqp_optimum_is_a_local_maximum(rho, expected):
         assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[0] + 1e-13 * P.scale
 
 
+def test_sqp_converged_ends_are_local_maxima_from_random_starts():
+    # every end the SQP flags converged, from 48 random starts on three seeded grasps, is a local
+    # maximum: the joint solver (graspkit._alg1_joint, an independent local method in (u, x, t), exact
+    # cones) started there does not rise, nor do random nearby unit motions.  Before the check of the
+    # predicted gain's sign, a lane whose subproblem was lost to rounding (gain ~ -1e9) was flagged
+    # converged: on grasp 36 at rho 0.5, 4 of these ends, from which the joint solver rose by ~1e-2 x
+    # scale (36 at 1.5: 3 ends)
+    from graspkit import _alg1_joint as J
+
+    checked = 0
+    for index, rho in ((36, 0.5), (36, 1.5), (30, 0.5)):
+        _, P, D = _problem(seeded_planar_face_grasp(index), rho)
+        U = np.random.default_rng(0).normal(size=(48, 6))
+        res = A.sqp(D, U / np.linalg.norm(U, axis=1, keepdims=True), rho, P.scale)
+        k = np.flatnonzero(res.converged)
+        ends = J.joint_maximize_many(R._joint(P), res.u[k], res.x[k], rho, P.scale)
+        for j, e in zip(k, ends):
+            if e is not None:
+                assert A.margins(D, e.u[None], rho)[0].min() <= res.value[j] + 1e-9 * P.scale
+            V = res.u[j] + 1e-4 * np.random.default_rng(1).normal(size=(200, 6))
+            V /= np.linalg.norm(V, axis=1, keepdims=True)
+            assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[j] + 1e-12 * P.scale
+            checked += 1
+    assert checked >= 2
+
+
 def _qp_by_supports(g, K):
     """min over the simplex of g.l + l.K.l / 2 by enumeration: the KKT point of every support, kept
     when feasible, the lowest objective wins (the optimum is the KKT point of its own support)."""
