@@ -121,13 +121,14 @@ nor against 5000 samples; with 300 samples only grasp 59 (1.2291539, a consisten
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ._wrench_sets import _sphere_points
 
 __all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult", "polish",
+           "CurveContinuation",
            "polish_axis", "pair_axis_starts", "attained_v"]
 
 E_BALL = 1e3
@@ -1100,6 +1101,39 @@ class SearchResult:
     newton_iterations: int
     refined: bool = True  # the joint local solve of the best candidate reached tau_min (centred to center_tol)
     relax: float = 0.0  # relaxation zeta_i >= -relax of the best direction (scaled; 0 when exact)
+
+
+@dataclass(eq=False)
+class CurveContinuation:
+    r"""What one point of a :math:`\rho^s`-:math:`\kappa` curve (Algorithm 3) passes to the next
+    (:func:`graspkit.robustness.rho_s_curve`; mutable, one per curve).
+
+    ``known_force_closure``: the nominal grasp is force-closure at every :math:`\kappa` of the curve, so
+    the per-point test is skipped.  It is set when the frictionless grasp (the limit :math:`\kappa\to\infty`,
+    eq. 10) was certified force-closure: every model has :math:`\zeta_i \le d_n`, the frictionless
+    :math:`\zeta_i`, so a motion consistent with friction :math:`\mu/\kappa` at the nominal contacts is
+    consistent without friction, and none is.  ``nominal_force_closure`` records the verdict of the
+    nominal test of the last call that ran it.
+
+    ``points``: ``(kappa, value, phi)`` of the points done (structural value in original units, the unit
+    rotation direction of its minimum).  :math:`\rho^s` is non-increasing in :math:`\kappa` (a placement
+    and motion consistent with friction :math:`\mu/\kappa'` stay consistent with less friction), so the
+    least value at a smaller or equal :math:`\kappa` is attained at this one too: it bounds the search
+    (:func:`bounded_cap`), and its direction seeds the local solves."""
+
+    known_force_closure: bool = False
+    nominal_force_closure: bool | None = None
+    points: list = field(default_factory=list)
+    kappa: float = 1.0  # of the point being computed
+
+    def previous(self):
+        """``(value, phi)`` of the least value done at a kappa <= ``self.kappa`` (None when there is none)."""
+        done = [(v, p) for k, v, p in self.points if k <= self.kappa and np.isfinite(v)]
+        return min(done, key=lambda vp: vp[0]) if done else None
+
+
+#: the continuation's cap: this factor times the previous value (the search's own cap is 1.05 upper)
+CONTINUATION_CAP = 1.05
 
 
 def _solve_where(D: StructuralData, P: np.ndarray, todo: np.ndarray, cap: float, **kw) -> VSolution:

@@ -1441,7 +1441,8 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
 
 def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int,
                       certify: float | None = None, certify_budget: int = 50_000,
-                      zkw: dict[str, Any] | None = None, zero_rtol: float = 1e-12) -> RhoSResult:
+                      zkw: dict[str, Any] | None = None, zero_rtol: float = 1e-12,
+                      cont: Any = None) -> RhoSResult:
     """The structural direct method on planar faces (see :mod:`graspkit._rho_s_structural`); ``note``
     is set when the joint local solve of its best candidate did not converge, or when the check did not
     pass.  With ``certify`` (a relative tolerance) the branch and bound of :mod:`graspkit._rho_s_bound`
@@ -1454,19 +1455,38 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     its rotation seeds a local solve (:func:`graspkit._rho_s_structural.search` with ``seeds`` only,
     whose convex solve at that rotation is already at most the check radius), and the check runs again
     at the new value, at most ``_PLANAR_CHECK_ROUNDS`` rounds.  A check that still fails sets ``note``
-    (the caller then also runs Brent's method and keeps the smaller value)."""
+    (the caller then also runs Brent's method and keeps the smaller value).
+
+    ``cont`` (a :class:`graspkit._rho_s_structural.CurveContinuation`, from :func:`rho_s_curve`): the
+    nominal test is skipped when it says the grasp is force-closure at every kappa and there is no check
+    (the check needs the nominal motion); the search runs first below ``CONTINUATION_CAP`` times the least
+    value of the curve at a smaller kappa (an attained value here too: rho^s is non-increasing in
+    kappa), with that point's rotation as an extra seed, and again as without ``cont`` when it finds
+    nothing there or its best candidate did not converge."""
     from . import _rho_s_structural as st
 
     rho_U = rho_upper(P.regions)
-    # the nominal grasp (P.grasp is already reduced); the verdict is certified by its bracket, the
-    # extra random local searches only matter for the value of zeta*(0)
-    fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
-    if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
-        return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
+    fc0 = None
+    if cont is None or not cont.known_force_closure or zkw is not None:
+        # the nominal grasp (P.grasp is already reduced); the verdict is certified by its bracket, the
+        # extra random local searches only matter for the value of zeta*(0)
+        fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+        if cont is not None:
+            cont.nominal_force_closure = bool(fc0.force_closure)
+        if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
+            return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
     D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
     tau_min = min(1e-6, max(1e-13, tol_rho / (2.0 * D.nu * D.L)))
     cap = 1.05 * upper / D.L
-    res = st.search(D, cap, samples=sphere_samples, n_local=n_local, tau_min=tau_min)
+    prev = cont.previous() if cont is not None and certify is None else None
+    res = None
+    if prev is not None and st.CONTINUATION_CAP * prev[0] < 1.05 * upper:
+        res = st.search(D, st.CONTINUATION_CAP * prev[0] / D.L, samples=sphere_samples, n_local=n_local,
+                        tau_min=tau_min, seeds=prev[1][None])
+        if not (math.isfinite(res.value) and res.refined):
+            res = None
+    if res is None:
+        res = st.search(D, cap, samples=sphere_samples, n_local=n_local, tau_min=tau_min)
     note = "" if res.refined else "direct: the local refinement of the best rotation did not converge"
     value, eps, phi, x, gap, solves = res.value, res.eps, res.phi, res.x, res.gap, res.solves
     cands = tuple({"phi": c[0], "rho": c[1]} for c in res.candidates)
@@ -1594,12 +1614,13 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
 
 def _rho_s(P: _Problem, method: str, upper: float, tol_rho: float, zkw: dict[str, Any], zero_rtol: float,
            sphere_samples: int = 1000, n_local: int = 4, curved_kw: dict[str, Any] | None = None,
-           certify: float | None = None, certify_budget: int = 50_000, check: bool = True) -> RhoSResult:
+           certify: float | None = None, certify_budget: int = 50_000, check: bool = True,
+           cont: Any = None) -> RhoSResult:
     note = ""
     if method == "direct":
         if not getattr(P, "curved", ()) and all(isinstance(r, PlanarRegion) for r in P.regions):
             res = _rho_s_structural(P, upper, tol_rho, sphere_samples, n_local, certify, certify_budget,
-                                    zkw if check else None, zero_rtol)
+                                    zkw if check else None, zero_rtol, cont)
             if not res.note or not math.isnan(res.lower_bound):  # certified bracket: no need of Brent
                 return res
             # not converged: the structural value is still attained (an upper bound of rho^s); Brent's
@@ -1679,6 +1700,7 @@ def rho_s(
     certify: float | None = None,
     certify_budget: int = 50_000,
     check: bool = True,
+    _continuation: Any = None,
 ) -> RhoSResult:
     r"""Algorithm 2: :math:`\rho^s(\kappa)`, the supremum of the radii that keep force closure.
 
@@ -1761,6 +1783,8 @@ def rho_s(
         (57 -> 75 ms); the seeded grasps at kappa 1 a median 1.8x (+0.42 s, at most +0.90 s), at kappa 2
         1.3x (+0.09 s, at most +0.80 s).  It is not a certificate (``certify`` is): it finds only the
         consistent motions Algorithm 1 finds.
+    _continuation : internal
+        :func:`rho_s_curve`'s :class:`graspkit._rho_s_structural.CurveContinuation` (planar faces, ``"direct"``).
     certify_budget : int, default 50000
         Largest number of convex problems the branch and bound may solve (then ``certified`` is
         False and ``lower_bound`` is the valid but wider bound reached).
@@ -1799,8 +1823,10 @@ def rho_s(
     P = _problem(grasp, regs, kappa)
     zkw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
                marginal_tol=marginal_tol)
+    if _continuation is not None:
+        _continuation.kappa = kappa
     res = _rho_s(P, method, up, tr, zkw, zero_rtol, int(sphere_samples), int(n_local), certify=certify,
-                 certify_budget=certify_budget, check=bool(check))
+                 certify_budget=certify_budget, check=bool(check), cont=_continuation)
     if certify is not None and res.rho_s == 0.0 and not res.limited_by_rho_U:  # the nominal grasp is not force-closure
         res = dataclasses.replace(res, lower_bound=0.0, certified=True)
     return dataclasses.replace(res, kappa=kappa)
@@ -1910,9 +1936,22 @@ def rho_s_curve(
     vals = np.zeros(len(grid))
     lim = np.zeros(len(grid), dtype=bool)
     carried = np.zeros(len(grid), dtype=bool)
+    from . import _rho_s_structural as st
+
+    # the limit first: a certified force-closure frictionless grasp is force-closure at every kappa
+    # (CurveContinuation), which spares every point its nominal test
+    fg = frictionless_grasp(grasp)
+    lim_cont = st.CurveContinuation()
+    rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), check=check,
+               _continuation=lim_cont, **kw)
+    cont = st.CurveContinuation(known_force_closure=lim_cont.nominal_force_closure is True)
     for k, kap in enumerate(grid):
-        r = rho_s(grasp, float(kap), regions=regs, upper=upper, check=check, **kw)
+        r = rho_s(grasp, float(kap), regions=regs, upper=upper, check=check, _continuation=cont, **kw)
         vals[k], lim[k] = r.rho_s, r.limited_by_rho_U
+        if r.motion is not None and not r.limited_by_rho_U and r.method == "direct":
+            phi = np.asarray(r.motion[3:], dtype=float)
+            if np.linalg.norm(phi) > 0:
+                cont.points.append((float(kap), float(r.rho_s), phi / np.linalg.norm(phi)))
         if progress is not None:
             progress(k + 1, len(grid), float(kap), r.rho_s)
     # rho^s is non-increasing in kappa (what is consistent with friction mu / kappa stays consistent
@@ -1924,8 +1963,6 @@ def rho_s_curve(
             vals[k], lim[k], carried[k] = low, low_lim, True
         elif vals[k] < low:
             low, low_lim = vals[k], lim[k]
-    fg = frictionless_grasp(grasp)
-    rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), check=check, **kw)
     return RhoSCurve(
         kappa=grid,
         rho_s=vals,
