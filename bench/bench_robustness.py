@@ -11,7 +11,8 @@ Everything is measured in this one process; the baseline is the paper-style bise
   accuracy: the issue's ">= 10x faster than bisection" is read there) and Brent's root finding on
   zeta* (the former direct method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
-  the 3 s target;
+  the 3 s target; and the same points as independent ``rho_s`` calls (no continuation across kappa),
+  the time ratio and the largest value difference;
 * zeta*(3), zeta*(4) and rho^s from 20 seeds: the spreads (must be <= 1e-8);
 * with ``--baseline PATH``: Algorithm 1 (zeta*(4) and zeta*(2), warm and cold) also timed with the
   graspkit found at PATH (another checkout, e.g. the code before a change), in a subprocess started
@@ -132,6 +133,17 @@ def main() -> None:
     print(f"curve     {args.points} points + limit: {t_c:.2f} s (cpu {c_c:.2f} s)   ratio to bisection {t_c / t_bis:.2f}   "
           f"ratio to 3 s target {t_c / 3.0:.2f}   limit {c.rho_s_limit:.6f} (form closure {c.form_closure}), "
           f"non-increasing {mono}")
+
+    # the same curve as independent rho_s calls (no continuation across kappa): what rho_s_curve did before
+    def independent():
+        grid = np.linspace(1.0, 20.0, args.points)
+        vals = np.minimum.accumulate([rho_s(gf, float(k), upper=4.0, check=False).rho_s for k in grid])
+        grasp, regs = robustness._resolve(gf)
+        return vals, rho_s(robustness.frictionless_grasp(grasp), 1.0, regions=regs, upper=4.0, check=False).rho_s
+
+    (iv, il), t_i, _, c_i = timed(independent)
+    print(f"          independent points (no continuation): {t_i:.2f} s (cpu {c_i:.2f} s)   independent/curve {t_i / t_c:.2f}   "
+          f"max |difference| {max(np.abs(c.rho_s - iv).max(), abs(c.rho_s_limit - il)):.1e} (points and limit)")
 
     for rho in (3.0, 4.0):
         vals = [zeta_star(gf, rho, seed=s).zeta_star for s in range(20)]

@@ -1898,6 +1898,16 @@ def rho_s_curve(
 ) -> RhoSCurve:
     r"""Algorithm 3: the :math:`\rho^s`-:math:`\kappa` curve and its limit :math:`\kappa\to\infty`.
 
+    On planar faces (``method="direct"``) the points are continued
+    (:class:`graspkit._rho_s_structural.CurveContinuation`): the limit is computed first, and when the
+    frictionless grasp is force-closure (certified) every point skips its nominal force-closure test (each
+    :math:`\zeta_i \le d_n`, so a consistent motion with friction would be one without); each point's
+    structural search runs below 1.05 times the least value at a smaller :math:`\kappa` (attained there,
+    and :math:`\rho^s` is non-increasing in :math:`\kappa`), seeded with its rotation, and again without the
+    bound when that finds nothing or its best candidate does not converge.  On the wedge (40 points) this
+    halves the time of independent points; the values are those of independent :func:`rho_s` calls within
+    1.5e-10 (tests/test_rho_s_curve_continuation.py).
+
     Parameters
     ----------
     source : GraspFile or Grasp
