@@ -193,6 +193,54 @@ class Chart:
         dn[:, 0], dn[:, 1] = o * (-1.0 / self.small), (-ca * k2) * wp
         return self.center + ring * w + (self.small * sa) * self.axis, -(ca * w + sa * self.axis), dr, dn
 
+    def jet_floats(self, q1: float, q2: float):
+        """:meth:`jet` in plain floats (the SLSQP callbacks evaluate it a few thousand times per solve:
+        small numpy arrays cost more than the arithmetic): ``r, n, dr_1, dr_2, dn_1, dn_2``, tuples (3,),
+        ``dr_j, dn_j`` the derivatives in ``q_j``; the same operations in the same order as :meth:`jet`."""
+        (x0, x1, x2), (y0, y1, y2), A, (c0, c1, c2) = self._floats
+        a0, a1, a2 = A
+        if self.kind == "plane":
+            return ((c0 + q1 * x0 + q2 * y0, c1 + q1 * x1 + q2 * y1, c2 + q1 * x2 + q2 * y2), A,
+                    (x0, x1, x2), (y0, y1, y2), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        p0, ps = self._p_floats
+        a, b = p0[0] + q1 * ps[0], p0[1] + q2 * ps[1]
+        ca, sa = math.cos(a), math.sin(a)
+        if self.kind == "cylinder":
+            e0, e1, e2 = ca * x0 + sa * y0, ca * x1 + sa * y1, ca * x2 + sa * y2
+            o = (ca * y0 - sa * x0, ca * y1 - sa * x1, ca * y2 - sa * x2)
+            h, big, ib = b / ps[1], self.big, -1.0 / self.big
+            r = (c0 + h * a0 + big * e0, c1 + h * a1 + big * e1, c2 + h * a2 + big * e2)
+            return r, (-e0, -e1, -e2), o, A, (o[0] * ib, o[1] * ib, o[2] * ib), (0.0, 0.0, 0.0)
+        cb, sb = math.cos(b), math.sin(b)
+        w0, w1, w2 = cb * x0 + sb * y0, cb * x1 + sb * y1, cb * x2 + sb * y2
+        v0, v1, v2 = cb * y0 - sb * x0, cb * y1 - sb * x1, cb * y2 - sb * x2
+        o0, o1, o2 = ca * a0 - sa * w0, ca * a1 - sa * w1, ca * a2 - sa * w2
+        ring = self.big + self.small * ca
+        k2 = ps[1]
+        rk, dk, iS, ssa = ring * k2, -ca * k2, -1.0 / self.small, self.small * sa
+        r = (c0 + ring * w0 + ssa * a0, c1 + ring * w1 + ssa * a1, c2 + ring * w2 + ssa * a2)
+        n = (-(ca * w0 + sa * a0), -(ca * w1 + sa * a1), -(ca * w2 + sa * a2))
+        return (r, n, (o0, o1, o2), (rk * v0, rk * v1, rk * v2), (o0 * iS, o1 * iS, o2 * iS),
+                (dk * v0, dk * v1, dk * v2))
+
+    @property
+    def _floats(self):
+        """``x_axis, y_axis, axis, center`` as tuples of floats (computed once)."""
+        f = self.__dict__.get("_float_axes")
+        if f is None:
+            f = tuple(tuple(float(x) for x in v) for v in (self.x_axis, self.y_axis, self.axis, self.center))
+            object.__setattr__(self, "_float_axes", f)
+        return f
+
+    @property
+    def _p_floats(self):
+        """``p0, pscale`` as tuples of floats (computed once)."""
+        f = self.__dict__.get("_float_params")
+        if f is None:
+            f = (tuple(float(x) for x in self.p0), tuple(float(x) for x in self.pscale))
+            object.__setattr__(self, "_float_params", f)
+        return f
+
     def params(self, q: np.ndarray) -> np.ndarray:
         """Original parameters (surface parameters, or in-face coordinates) at offsets ``q`` (..., 2)."""
         return self.p0 + np.asarray(q, dtype=float) * self.pscale
@@ -336,7 +384,7 @@ def _d(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _hard_piece(u, r, n, dr, dn, mu, sigma):
+def _hard_piece(u, r, n, dr, dn, mu, sigma, plain=False):
     r""":math:`\zeta = n^T\delta - \mu\sqrt{\|n\times\delta\|^2 + \sigma^2}` (frictionless: ``mu = 0``) and its
     gradients in ``u`` (6,) and in ``q`` (2,) at a point ``r`` with normal ``n`` and derivatives ``dr``,
     ``dn`` (two columns each), all plain floats (see :meth:`_Local._zeta_pieces`)."""
@@ -349,7 +397,7 @@ def _hard_piece(u, r, n, dr, dn, mu, sigma):
     gu = [n[0], n[1], n[2], rn[0], rn[1], rn[2]]
     gq = [_d(dn[j], d) + _d(n, dq[j]) for j in range(2)]
     if mu == 0.0:
-        return val, np.array(gu), np.array(gq)
+        return (val, gu, gq) if plain else (val, np.array(gu), np.array(gq))
     cv = _c(n, d)
     q = math.sqrt(_d(cv, cv) + sigma * sigma)
     if q > 0.0:
@@ -362,7 +410,7 @@ def _hard_piece(u, r, n, dr, dn, mu, sigma):
     gu = [gu[0] - mu * an[0], gu[1] - mu * an[1], gu[2] - mu * an[2],
           gu[3] - mu * ran[0], gu[4] - mu * ran[1], gu[5] - mu * ran[2]]
     gq = [gq[j] - mu * (_d(da, dn[j]) + _d(an, dq[j])) for j in range(2)]
-    return val - mu * q, np.array(gu), np.array(gq)
+    return (val - mu * q, gu, gq) if plain else (val - mu * q, np.array(gu), np.array(gq))
 
 
 class _Local:
@@ -379,6 +427,10 @@ class _Local:
         self.nm = {0: 6, 1: 3, 2: 0}[len(self.rest)]
         self.nz = 1 + 2 * self.m + self.nm
         self._key = None
+        # hard and frictionless contacts only: the constraints in plain floats (_eval_floats)
+        self._plain = all(int(cd) in (0, 1) for cd in code)
+        self._r0 = [tuple(float(x) for x in ch.r0) for ch in charts]
+        self._mu = [float(mu[i]) if int(code[i]) == 1 else 0.0 for i in range(self.m)]
 
     # motion u(z) and du/dz (6, nz)
     def _motion(self, z, jets):
@@ -411,6 +463,9 @@ class _Local:
     def _eval(self, z):
         key = z.tobytes()
         if key == self._key:
+            return self._val
+        if self._plain:
+            self._key, self._val = key, self._eval_floats(z)
             return self._val
         m = self.m
         jets = [self.ch[i].jet(z[1 + 2 * i:3 + 2 * i]) for i in range(m)]
@@ -449,6 +504,69 @@ class _Local:
             eq = None
         self._key, self._val = key, (ineq, eq)
         return self._val
+
+    def _eval_floats(self, z):
+        """:meth:`_eval` for hard and frictionless contacts, in plain floats: the jets
+        (:meth:`Chart.jet_floats`), the motion of the mode and the chain rule ``d zeta / dz = gu du/dz``
+        written out for its sparse ``du/dz`` (see :meth:`_motion`)."""
+        m, nz, om = self.m, self.nz, 1 + 2 * self.m
+        zl = z.tolist()
+        jets = [self.ch[i].jet_floats(zl[1 + 2 * i], zl[2 + 2 * i]) for i in range(m)]
+        rest = self.rest
+        if not rest:
+            u = zl[om:om + 6]
+        elif len(rest) == 1:
+            rj = jets[rest[0]][0]
+            phi = zl[om:om + 3]
+            u = list(_c(rj, phi)) + phi
+        else:
+            rj, rk, sg = jets[rest[0]][0], jets[rest[1]][0], self.sign
+            rr = _c(rj, rk)
+            u = [sg * rr[0], sg * rr[1], sg * rr[2], sg * (rk[0] - rj[0]), sg * (rk[1] - rj[1]), sg * (rk[2] - rj[2])]
+        cons, grads = [], []
+        for i in range(m):
+            r, n, dr1, dr2, dn1, dn2 = jets[i]
+            r0 = self._r0[i]
+            dv = (r[0] - r0[0], r[1] - r0[1], r[2] - r0[2])
+            g = [0.0] * nz
+            g[0] = 1.0
+            g[1 + 2 * i], g[2 + 2 * i] = -2.0 * _d(dv, dr1), -2.0 * _d(dv, dr2)
+            cons.append(zl[0] - _d(dv, dv))
+            grads.append(g)
+            if i in rest:
+                continue
+            val, gu, gq = _hard_piece(u, r, n, (dr1, dr2), (dn1, dn2), self._mu[i], self.smooth, plain=True)
+            g = [0.0] * nz
+            ga, gb = gu[:3], gu[3:]
+            if not rest:
+                g[om:om + 6] = gu
+            elif len(rest) == 1:  # u = [r_j x phi; phi]
+                j = rest[0]
+                rj, _, drj1, drj2 = jets[j][:4]
+                g[om:om + 3] = [x + y for x, y in zip(_c(ga, rj), gb)]
+                phi = u[3:]
+                g[1 + 2 * j] = _d(ga, _c(drj1, phi))
+                g[2 + 2 * j] = _d(ga, _c(drj2, phi))
+            else:  # u = s [r_j x r_k; r_k - r_j]
+                j, k = rest
+                rj, _, drj1, drj2 = jets[j][:4]
+                rk, _, drk1, drk2 = jets[k][:4]
+                sg = self.sign
+                g[1 + 2 * j] = -sg * (_d(ga, _c(rk, drj1)) + _d(gb, drj1))
+                g[2 + 2 * j] = -sg * (_d(ga, _c(rk, drj2)) + _d(gb, drj2))
+                g[1 + 2 * k] = sg * (_d(ga, _c(rj, drk1)) + _d(gb, drk1))
+                g[2 + 2 * k] = sg * (_d(ga, _c(rj, drk2)) + _d(gb, drk2))
+            g[1 + 2 * i] += gq[0]
+            g[2 + 2 * i] += gq[1]
+            cons.append(val)
+            grads.append(g)
+        ineq = (np.array(cons), np.array(grads))
+        if not self.nm:
+            return ineq, None
+        v = zl[om:]
+        ge = [0.0] * nz
+        ge[om:] = [2.0 * x for x in v]
+        return ineq, (np.array([sum(x * x for x in v) - 1.0]), np.array([ge]))
 
     def _zeta_pieces(self, i, u, d, r, n, dr, dn, dd_q):
         """The smooth pieces (value, d/du (6,), d/dq_i (2,)) of zeta_i >= 0 for a contact not at rest."""
