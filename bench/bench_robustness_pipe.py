@@ -7,7 +7,8 @@ Everything is measured in this one process; ratios are against baselines run her
 * baseline B: zeta*(4) of Example 1 (the wedge, planar faces).
 
 Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
-60 ms target (the paper took 1.52 s); the spread of zeta*(3) over 20 seeds; with --bisection, the
+60 ms target (the paper took 1.52 s); with --baseline, also ``rho_s(pipe)`` with its defaults (the direct
+method, upper = rho_U, checked by Algorithm 1); the spread of zeta*(3) over 20 seeds; with --bisection, the
 paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2; the paper took 24.81 s) and the direct method
 (graspkit._rho_s_curved: no bisection; by default checked by one run of Algorithm 1 at 0.999 rho^s,
 and without that check; best of --repeat), their times, the ratio bisection/direct (the issue's target: >= 10, and direct <= 300 ms) and the values; with --brent
@@ -65,6 +66,10 @@ def compared_times(pipe, repeat: int, bisection: bool) -> dict:
     out = {}
     z, t, c = timed_cpu(lambda: zeta_star(pipe, 3.0), repeat)
     out["zeta*(3)"] = (z.zeta_star, t * 1e3, c * 1e3)
+    # the standalone direct rho^s, the issue's target (<= 300 ms; this session's goal <= 200 ms): the
+    # defaults (upper = rho_U, Algorithm 1's check on), and at upper = 3 with and without the check
+    d, t, c = timed_cpu(lambda: rho_s(pipe), repeat)
+    out["rho_s(pipe)"] = (d.rho_s, t * 1e3, c * 1e3)
     if bisection:
         d, t, c = timed_cpu(lambda: rho_s(pipe, method="direct", upper=3.0), repeat)
         out["direct rho^s"] = (d.rho_s, t * 1e3, c * 1e3)

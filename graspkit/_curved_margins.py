@@ -1172,32 +1172,45 @@ def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e
     g = np.concatenate([c, -np.ones((L, J, 1))], axis=2)  # rows (c_j, -1) in z = (u, t)
     Bt = np.concatenate([B, np.zeros((L, J, 1, 3))], axis=2)
     hs = 2 * np.einsum("ljn,ljm->ljnm", g, g) - 2 * np.einsum("ljnk,ljmk->ljnm", Bt, Bt)
-    hess_s = np.where(soc[:, :, None, None], hs, 0.0)
+    hess_s = np.where(soc[:, :, None, None], hs, 0.0).reshape(L, J, n * n)
     S = np.array([tm.scale for tm in terms_list])
     keep = np.array([np.delete(np.arange(w), j) for j in range(w)])  # the columns of a tangent basis
+    eye_keep = np.eye(w)[keep].transpose(0, 2, 1)  # (w, w, w-1): the identity's columns keep[k]
+    eye_t = np.eye(w - 1)[None]
     rows = np.arange(L)
+    # the products below are batched matrix products (np.matmul) of these views: on the small arrays
+    # of the lanes the cost is per call, and matmul calls cost less than einsum's
+    ct = c.transpose(0, 2, 1)  # (L, w, J)
+    Bw = B.transpose(0, 2, 1, 3).reshape(L, w, J * 3)  # (L, w, 3J)
+    soc3 = soc[:, :, None]
 
     def parts(U, T):
         """a, y, s of every term at U (L, ..., w), T (L, ...)."""
-        a = np.einsum("ljw,l...w->l...j", c, U) - T[..., None]
-        y = np.einsum("l...w,ljwk->l...jk", U, B)
+        lead = U.shape[:-1]
+        U2 = U.reshape(L, -1, w)
+        a = np.matmul(U2, ct).reshape(lead + (J,)) - T[..., None]
+        y = np.matmul(U2, Bw).reshape(lead + (J, 3))
         return a, y, np.where(soc.reshape((L,) + (1,) * (U.ndim - 2) + (J,)), a * a - (y * y).sum(axis=-1), a)
 
     def objective(U, T, tau):
-        """Barrier objective (L, ...), -inf outside its domain."""
-        a, _, s = parts(U, T)
+        """Barrier objective (L, ...), -inf outside its domain, and the parts ``a, y, s`` it was
+        computed from (the derivatives at an accepted point use these very numbers: near the boundary,
+        where ``s`` is a difference of nearly equal squares, a recomputation in another product's
+        rounding could leave the domain)."""
+        a, y, s = parts(U, T)
         ok = (a.min(axis=-1) > 0) & (s.min(axis=-1) > 0)
         tb = tau.reshape((L,) + (1,) * (T.ndim - 1))
-        return np.where(ok, T + tb * np.log(np.where(ok[..., None], s, 1.0)).sum(axis=-1), -np.inf)
+        return np.where(ok, T + tb * np.log(np.where(ok[..., None], s, 1.0)).sum(axis=-1), -np.inf), a, y, s
 
-    def derivatives(U, T, tau):
-        a, y, s = parts(U, T)
-        By = np.einsum("ljnk,ljk->ljn", Bt, y)
-        grad_s = np.where(soc[:, :, None], 2 * a[:, :, None] * g - 2 * By, g)
+    def derivatives(a, y, s, tau):
+        """Gradient (L, n) and Hessian (L, n, n) of the barrier objective at the point of parts a, y, s."""
+        By = np.matmul(Bt, y[..., None])[..., 0]
+        grad_s = np.where(soc3, 2 * a[:, :, None] * g - 2 * By, g)
         dphi = grad_s / s[:, :, None]
         grad = tau[:, None] * dphi.sum(axis=1)
         grad[:, w] += 1.0
-        hess = tau[:, None, None] * (np.einsum("lj,ljnm->lnm", 1.0 / s, hess_s) - np.einsum("ljn,ljm->lnm", dphi, dphi))
+        hess = tau[:, None, None] * (np.matmul((1.0 / s)[:, None, :], hess_s).reshape(L, n, n)
+                                     - np.matmul(dphi.transpose(0, 2, 1), dphi))
         return grad, hess
 
     def tangent_bases(U):
@@ -1205,55 +1218,63 @@ def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e
         k = np.argmax(np.abs(U), axis=1)
         V = U.copy()
         V[rows, k] += np.copysign(1.0, U[rows, k])
-        H = np.eye(w)[None] - V[:, :, None] * V[:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
-        return np.take_along_axis(H, keep[k][:, None, :], axis=2)
+        kk = keep[k]
+        return eye_keep[k] - V[:, :, None] * V[rows[:, None], kk][:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
 
     def stage(U, T, tau, live, max_iter=60, tol=1e-15):
         """One barrier weight: Newton steps for the problems ``live`` (the others are evaluated along,
         at their points, and left there)."""
-        f0 = objective(U, T, tau)  # the objective at (u, t) (then carried over from the accepted trial)
+        # the objective at (u, t) and its parts (then carried over from the accepted trial)
+        f0, A0, Y0, S0 = objective(U[:, None], T[:, None], tau)
+        f0, A0, Y0, S0 = f0[:, 0], A0[:, 0], Y0[:, 0], S0[:, 0]
         live = live.copy()
         for _ in range(max_iter):
             if not live.any():
                 break
-            grad, hess = derivatives(U, T, tau)
+            grad, hess = derivatives(A0, Y0, S0, tau)
             Z = np.zeros((L, n, w))
             Z[:, :w, :w - 1] = tangent_bases(U)
             Z[:, w, w - 1] = 1.0
+            Zt = Z.transpose(0, 2, 1)
             lam = (U * grad[:, :w]).sum(axis=1)
-            H = np.einsum("lnk,lnm,lmj->lkj", Z, hess, Z)
-            H[:, :w - 1, :w - 1] -= lam[:, None, None] * np.eye(w - 1)[None]
-            gz = np.einsum("lnk,ln->lk", Z, grad)
+            H = np.matmul(np.matmul(Zt, hess), Z)
+            H[:, :w - 1, :w - 1] -= lam[:, None, None] * eye_t
+            gz = np.matmul(Zt, grad[:, :, None])[:, :, 0]
             evals, evecs = np.linalg.eigh(0.5 * (H + H.transpose(0, 2, 1)))
             shift = np.maximum(0.0, evals.max(axis=1) + 1e-12 * np.maximum(1.0, np.abs(evals).max(axis=1)))
             # Newton direction for maximisation: (-H + shift) d = g
-            d = np.einsum("lkj,lj->lk", evecs, np.einsum("lkj,lk->lj", evecs, gz) / (shift[:, None] - evals))
+            d = np.matmul(evecs, (np.matmul(gz[:, None, :], evecs)[:, 0] / (shift[:, None] - evals))[:, :, None])[:, :, 0]
             dec = (gz * d).sum(axis=1)
             live &= dec > tol * np.maximum(1.0, tau)
             if not live.any():
                 break
             searching = live.copy()
             Un, Tn, fn = U.copy(), T.copy(), f0.copy()
+            An, Yn, Sn = A0.copy(), Y0.copy(), S0.copy()
             first = 0
+            Zu = Zt[:, :, :w]  # (L, w, w): sd @ Zu = the motion part of Z sd
             while searching.any():  # backtracking: the first step 2^-k that gains enough, `trials` at a time
                 step = 0.5 ** np.arange(first, first + trials)
                 step = step[step > 1e-20]
                 if not len(step):
                     break
                 sd = step[None, :, None] * d[:, None, :]  # (L, K, n)
-                uu = U[:, None, :] + np.einsum("lnk,lsk->lsn", Z[:, :w], sd)
+                uu = U[:, None, :] + np.matmul(sd, Zu)
                 uu /= np.linalg.norm(uu, axis=2, keepdims=True)
                 tt = T[:, None] + sd[:, :, -1]
-                ff = objective(uu, tt, tau)
+                ff, aa, yy, ss = objective(uu, tt, tau)
                 acc = np.isfinite(ff) & ((ff >= f0[:, None] + 0.25 * step[None] * dec[:, None])
                                          | ((step[None] < 1e-12) & (ff >= f0[:, None])))
                 got = searching & acc.any(axis=1)
                 j = np.argmax(acc, axis=1)
                 Un[got], Tn[got], fn[got] = uu[got, j[got]], tt[got, j[got]], ff[got, j[got]]
+                An[got], Yn[got], Sn[got] = aa[got, j[got]], yy[got, j[got]], ss[got, j[got]]
                 searching &= ~got
                 first += trials
             live &= ~searching  # no acceptable step: the stage ends for that problem
             U, T, f0 = np.where(live[:, None], Un, U), np.where(live, Tn, T), np.where(live, fn, f0)
+            A0, S0 = np.where(live[:, None], An, A0), np.where(live[:, None], Sn, S0)
+            Y0 = np.where(live[:, None, None], Yn, Y0)
         return U, T
 
     U = np.array(U0, dtype=float)
@@ -1262,7 +1283,7 @@ def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e
     tau_end = np.broadcast_to(np.asarray(tau_min, dtype=float), (L,)) * S
     T = np.array([float(tm.h(u)) for tm, u in zip(terms_list, U)]) - (J + 1) * tau
     while True:  # defensive, as _barrier's
-        bad = ~np.isfinite(objective(U, T, np.ones(L)))
+        bad = ~np.isfinite(objective(U, T, np.ones(L))[0])
         if not bad.any():
             break
         T = np.where(bad, T - S, T)
