@@ -387,30 +387,36 @@ def _d(a, b):
 def _hard_piece(u, r, n, dr, dn, mu, sigma, plain=False):
     r""":math:`\zeta = n^T\delta - \mu\sqrt{\|n\times\delta\|^2 + \sigma^2}` (frictionless: ``mu = 0``) and its
     gradients in ``u`` (6,) and in ``q`` (2,) at a point ``r`` with normal ``n`` and derivatives ``dr``,
-    ``dn`` (two columns each), all plain floats (see :meth:`_Local._zeta_pieces`)."""
-    eps, phi = u[:3], u[3:]
-    fr = _c(phi, r)
-    d = (eps[0] + fr[0], eps[1] + fr[1], eps[2] + fr[2])
-    dq = [_c(phi, col) for col in dr]  # d delta / d q_j
-    val = _d(n, d)
-    rn = _c(r, n)
-    gu = [n[0], n[1], n[2], rn[0], rn[1], rn[2]]
-    gq = [_d(dn[j], d) + _d(n, dq[j]) for j in range(2)]
-    if mu == 0.0:
-        return (val, gu, gq) if plain else (val, np.array(gu), np.array(gq))
-    cv = _c(n, d)
-    q = math.sqrt(_d(cv, cv) + sigma * sigma)
-    if q > 0.0:
-        a = (cv[0] / q, cv[1] / q, cv[2] / q)
-    else:
-        a = (0.0, 0.0, 0.0)
-    an = _c(a, n)
-    ran = _c(r, an)
-    da = _c(d, a)
-    gu = [gu[0] - mu * an[0], gu[1] - mu * an[1], gu[2] - mu * an[2],
-          gu[3] - mu * ran[0], gu[4] - mu * ran[1], gu[5] - mu * ran[2]]
-    gq = [gq[j] - mu * (_d(da, dn[j]) + _d(an, dq[j])) for j in range(2)]
-    return (val - mu * q, gu, gq) if plain else (val - mu * q, np.array(gu), np.array(gq))
+    ``dn`` (two columns each), all plain floats (see :meth:`_Local._zeta_pieces`; the products written
+    out: this runs a few thousand times per local solve).  ``plain``: the gradients as lists."""
+    e0, e1, e2, f0, f1, f2 = u
+    r0, r1, r2 = r
+    n0, n1, n2 = n
+    (a0, a1, a2), (b0, b1, b2) = dr
+    (p0, p1, p2), (q0, q1, q2) = dn
+    d0, d1, d2 = e0 + (f1 * r2 - f2 * r1), e1 + (f2 * r0 - f0 * r2), e2 + (f0 * r1 - f1 * r0)
+    # d delta / d q_j = phi x dr_j
+    x0, x1, x2 = f1 * a2 - f2 * a1, f2 * a0 - f0 * a2, f0 * a1 - f1 * a0
+    y0, y1, y2 = f1 * b2 - f2 * b1, f2 * b0 - f0 * b2, f0 * b1 - f1 * b0
+    val = n0 * d0 + n1 * d1 + n2 * d2
+    gu = [n0, n1, n2, r1 * n2 - r2 * n1, r2 * n0 - r0 * n2, r0 * n1 - r1 * n0]
+    gq = [(p0 * d0 + p1 * d1 + p2 * d2) + (n0 * x0 + n1 * x1 + n2 * x2),
+          (q0 * d0 + q1 * d1 + q2 * d2) + (n0 * y0 + n1 * y1 + n2 * y2)]
+    if mu != 0.0:
+        c0, c1, c2 = n1 * d2 - n2 * d1, n2 * d0 - n0 * d2, n0 * d1 - n1 * d0
+        qv = math.sqrt((c0 * c0 + c1 * c1 + c2 * c2) + sigma * sigma)
+        if qv > 0.0:
+            k0, k1, k2 = c0 / qv, c1 / qv, c2 / qv
+        else:
+            k0 = k1 = k2 = 0.0
+        m0, m1, m2 = k1 * n2 - k2 * n1, k2 * n0 - k0 * n2, k0 * n1 - k1 * n0  # a x n
+        s0, s1, s2 = d1 * k2 - d2 * k1, d2 * k0 - d0 * k2, d0 * k1 - d1 * k0  # d x a
+        gu = [gu[0] - mu * m0, gu[1] - mu * m1, gu[2] - mu * m2,
+              gu[3] - mu * (r1 * m2 - r2 * m1), gu[4] - mu * (r2 * m0 - r0 * m2), gu[5] - mu * (r0 * m1 - r1 * m0)]
+        gq = [gq[0] - mu * ((s0 * p0 + s1 * p1 + s2 * p2) + (m0 * x0 + m1 * x1 + m2 * x2)),
+              gq[1] - mu * ((s0 * q0 + s1 * q1 + s2 * q2) + (m0 * y0 + m1 * y1 + m2 * y2))]
+        val = val - mu * qv
+    return (val, gu, gq) if plain else (val, np.array(gu), np.array(gq))
 
 
 class _Local:
