@@ -343,11 +343,27 @@ def _screen_dist(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float, chunk
     unit motions in the unit frame: the smallest grid distance where :math:`\zeta_i \ge 0` when that
     is the minimum, and a finite ranking value when no grid point is consistent."""
     out = np.empty(len(U))
-    U = U.astype(np.float32)
+    Ut = np.ascontiguousarray(U.T, dtype=np.float32)
+    dist = G.dist[:, None]
     for a in range(0, len(U), chunk):
-        Z = _zeta_grid(G, U[a:a + chunk], code, np.float32(mu), np.float32(ms))
-        out[a:a + chunk] = np.min(G.dist - weight * np.minimum(Z, 0.0), axis=1)
+        # the grid points along the first axis: the minimum over them is a reduction across rows (fast)
+        Z = _zeta_grid_t(G, Ut[:, a:a + chunk], code, np.float32(mu), np.float32(ms))
+        out[a:a + chunk] = np.min(dist - weight * np.minimum(Z, 0.0), axis=0)
     return out
+
+
+def _zeta_grid_t(G: _Grid, Ut: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
+    """:func:`_zeta_grid` transposed: motions as the columns of Ut (6, N) -> (K, N), the same products."""
+    dn = G.wn @ Ut
+    if code == 0:
+        return dn
+    q = np.hypot(G.wo @ Ut, G.wt @ Ut)
+    if code == 1:
+        return dn - mu * q
+    s = G.ws @ Ut
+    if code == 2:
+        return dn - np.hypot(mu * q, ms * s)
+    return dn - np.maximum(mu * q, ms * np.abs(s))
 
 
 def _sphere5(n: int) -> np.ndarray:
@@ -889,8 +905,9 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
             loc = _Local(charts, code, mu, ms_u, rest, sign, smooth=sm)
             z, res = loc.solve(loc.start(z0_u, q0) if z is None else z, tau_max, maxiter=it,
                                ftol=1e-15 if k == len(ladder) - 1 else stage_ftol)
-            if k == 0 and tag == "screen" and len(ladder) > 1 and best is not None:
-                # the first (coarse) stage reached the basin of the best so far: the rest would retrace it
+            if k < len(ladder) - 1 and tag == "screen" and best is not None:
+                # a smoothed stage reached the basin of the best so far: the rest would retrace it (on
+                # the pipe the sphere sample's start reaches it after the second stage)
                 uu = loc.motion(z)
                 uu = _to_original(uu, c, L)
                 if float(uu @ best[1]) > 1.0 - basin_tol and \
