@@ -269,14 +269,17 @@ def zeta_values(eps: np.ndarray, phi: np.ndarray, pts: np.ndarray, nrm: np.ndarr
 def _zeta_values_rows(eps, phi, pts, nrm, code, mu, ms) -> np.ndarray:
     """:func:`zeta_values` with one model per row: ``code``, ``mu``, ``ms`` arrays (M,); the same
     arithmetic per model."""
+    soft = bool(np.max(code) >= 2)
     code, mu, ms = code[:, None], mu[:, None], ms[:, None]
     e, f = eps[:, None, :], phi[:, None, :]
     d = e + _cross(f, pts)
     dn = _dot(d, nrm)
     c = _cross(nrm, d)
     mq = mu * np.sqrt(_dot(c, c))
-    s = _dot(f, nrm)
     F = np.where(code == 1, mq, 0.0)
+    if not soft:  # hard and frictionless rows only (the pipe's): the soft models' terms are not needed
+        return dn - F
+    s = _dot(f, nrm)
     F = np.where(code == 2, np.hypot(mq, ms * s), F)
     F = np.where(code == 3, np.maximum(mq, ms * np.abs(s)), F)
     return dn - F
@@ -1090,24 +1093,34 @@ def _kkt_iterate(sysm: _KKTSystem, X: np.ndarray, iters: int, tol: float):
         state[live[~ok]] = -1
         live = live[ok]
         ro = np.max(np.abs(R), axis=1)
-        trying = live
-        for alpha in (1.0, 0.25, 0.0625):  # backtracking on the residual
-            if not len(trying):
-                break
-            xn = X[trying] + alpha * dx[trying]
-            Rn, Jn = sysm.resid_jac(xn)
-            rn = np.max(np.abs(Rn), axis=1)
-            acc = rn < ro[trying]
-            got = trying[acc]
-            X[got], R[got], J[got] = xn[acc], Rn[acc], Jn[acc]
-            rg, og = rn[acc], ro[got]
-            conv = (rg <= tol) | (np.max(np.abs(dx[got]), axis=1) <= 1e-12) | ((rg < 1e-8) & (rg > 0.1 * og))
-            state[got[conv]] = 1  # converged, or stagnating at the finite-difference noise floor
-            trying = trying[~acc]
+        if not len(live):
+            continue
+        # backtracking on the residual: each row takes the first of the steps that decreases it; the
+        # three trial points of every row in one evaluation (the cost is per call more than per row)
+        alphas = _KKT_STEPS[:, None, None]
+        xn = (X[live][None] + alphas * dx[live][None]).reshape(-1, sysm.nx)
+        Rn, Jn = sysm.resid_jac(xn)
+        Rn, Jn = Rn.reshape(3, len(live), sysm.nx), Jn.reshape(3, len(live), sysm.nx, sysm.nx)
+        xn = xn.reshape(3, len(live), sysm.nx)
+        rn = np.max(np.abs(Rn), axis=2)  # (3, live)
+        dec = rn < ro[live][None]
+        any_dec = dec.any(axis=0)
+        first = np.argmax(dec, axis=0)
+        got, k = live[any_dec], first[any_dec]
+        cols = np.flatnonzero(any_dec)
+        X[got], R[got], J[got] = xn[k, cols], Rn[k, cols], Jn[k, cols]
+        rg, og = rn[k, cols], ro[got]
+        conv = (rg <= tol) | (np.max(np.abs(dx[got]), axis=1) <= 1e-12) | ((rg < 1e-8) & (rg > 0.1 * og))
+        state[got[conv]] = 1  # converged, or stagnating at the finite-difference noise floor
         # no decrease along the Newton direction: at the finite-difference noise floor, or the model
         # does not fit
+        trying = live[~any_dec]
         state[trying] = np.where(ro[trying] < 1e-8, 1, -1)
     return X, R, state >= 0
+
+
+#: The steps of _kkt_iterate's backtracking, tried in this order.
+_KKT_STEPS = np.array([1.0, 0.25, 0.0625])
 
 
 def kkt_newton_many(problems, *, iters: int = 12, h: float = 1e-4, tol: float = 1e-14, kink_rtol: float = 1e-6):
