@@ -338,32 +338,43 @@ def _zeta_grid(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float) -> np.n
 
 
 def _screen_dist(G: _Grid, U: np.ndarray, code: int, mu: float, ms: float, chunk: int = 2048,
-                 weight: float = 1.0) -> np.ndarray:
-    r"""The grid estimate of d_i(u), (N,): :math:`\min_k (	ext{dist}_k + w\max(0, -\zeta_i(u, r_k)))` for
+                 weight: float = 1.0, antipodes: bool = False) -> np.ndarray:
+    r"""The grid estimate of d_i(u), (N,): :math:`\min_k (\text{dist}_k + w\max(0, -\zeta_i(u, r_k)))` for
     unit motions in the unit frame: the smallest grid distance where :math:`\zeta_i \ge 0` when that
-    is the minimum, and a finite ranking value when no grid point is consistent."""
-    out = np.empty(len(U))
+    is the minimum, and a finite ranking value when no grid point is consistent.
+
+    ``antipodes``: the estimates of the rows of ``[U; -U]`` (2N,), from the products of ``U`` alone
+    (:math:`\zeta_i(-u, r) = -n^T\delta - F`, ``F`` the friction term, even in ``u``: the same float32
+    values as the products of ``-U``)."""
+    N = len(U)
+    out = np.empty(2 * N if antipodes else N)
     Ut = np.ascontiguousarray(U.T, dtype=np.float32)
     dist = G.dist[:, None]
-    for a in range(0, len(U), chunk):
+    for a in range(0, N, chunk):
+        e = min(a + chunk, N)
         # the grid points along the first axis: the minimum over them is a reduction across rows (fast)
-        Z = _zeta_grid_t(G, Ut[:, a:a + chunk], code, np.float32(mu), np.float32(ms))
-        out[a:a + chunk] = np.min(dist - weight * np.minimum(Z, 0.0), axis=0)
+        dn, F = _zeta_grid_parts(G, Ut[:, a:e], code, np.float32(mu), np.float32(ms))
+        Z = dn if F is None else dn - F
+        out[a:e] = np.min(dist - weight * np.minimum(Z, 0.0), axis=0)
+        if antipodes:
+            Z = -dn if F is None else -dn - F
+            out[N + a:N + e] = np.min(dist - weight * np.minimum(Z, 0.0), axis=0)
     return out
 
 
-def _zeta_grid_t(G: _Grid, Ut: np.ndarray, code: int, mu: float, ms: float) -> np.ndarray:
-    """:func:`_zeta_grid` transposed: motions as the columns of Ut (6, N) -> (K, N), the same products."""
+def _zeta_grid_parts(G: _Grid, Ut: np.ndarray, code: int, mu: float, ms: float):
+    """:func:`_zeta_grid` transposed, in parts: motions as the columns of Ut (6, N) -> ``n^T delta``
+    (K, N) and the friction term ``F`` (K, N; None without friction), ``zeta = n^T delta - F``."""
     dn = G.wn @ Ut
     if code == 0:
-        return dn
+        return dn, None
     q = np.hypot(G.wo @ Ut, G.wt @ Ut)
     if code == 1:
-        return dn - mu * q
+        return dn, mu * q
     s = G.ws @ Ut
     if code == 2:
-        return dn - np.hypot(mu * q, ms * s)
-    return dn - np.maximum(mu * q, ms * np.abs(s))
+        return dn, np.hypot(mu * q, ms * s)
+    return dn, np.maximum(mu * q, ms * np.abs(s))
 
 
 def _sphere5(n: int) -> np.ndarray:
@@ -818,12 +829,14 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
     grids = [_grid(ch, lev, level_points) for ch in charts]
     ztol = zeta_rtol * scale
 
-    def screened(U, skip=()):
-        """max_i of the grid estimates of d_i(u) over the contacts not in ``skip`` (N,)."""
-        D = np.zeros(len(U))
+    def screened(U, skip=(), antipodes=False):
+        """max_i of the grid estimates of d_i(u) over the contacts not in ``skip`` (N,; with
+        ``antipodes`` those of ``[U; -U]``, 2N)."""
+        D = np.zeros(2 * len(U) if antipodes else len(U))
         for i in range(m):
             if i not in skip:
-                D = np.maximum(D, _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i])))
+                D = np.maximum(D, _screen_dist(grids[i], U, int(code[i]), float(mu[i]), float(ms_u[i]),
+                                               antipodes=antipodes))
         return D
 
     # family 1: the sphere sample (mode: no contact at rest), ranked on a coarse subgrid first (every
@@ -833,8 +846,9 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
                                   for lv in range(2, levels, 3)])
     coarse = [_Grid(*(getattr(G, f)[sel] for f in ("q", "dist", "wn", "wo", "wt", "ws"))) for G in grids]
     Dc = np.zeros(len(U1))
-    for i in range(m):
-        Dc = np.maximum(Dc, _screen_dist(coarse[i], U1, int(code[i]), float(mu[i]), float(ms_u[i])))
+    for i in range(m):  # U1 = [x; -x]: the products of x serve both halves
+        Dc = np.maximum(Dc, _screen_dist(coarse[i], U1[:sphere], int(code[i]), float(mu[i]), float(ms_u[i]),
+                                         antipodes=True))
     U1 = U1[np.argsort(Dc)[:sphere_keep]]
     D1 = screened(U1)
     cands = [(float(D1[k]), U1[k], (), 1.0) for k in np.argsort(D1)[: 4 * n_local] if np.isfinite(D1[k])]
@@ -849,7 +863,7 @@ def direct_rho_s(regions, code, mu, ms, upper: float, *, scale: float = 1.0, lev
         for j in range(m):
             for k in range(j + 1, m):
                 U2, idx = _pair_seeds(grids[j], grids[k], charts[j], charts[k], ids, ids)
-                D2 = np.maximum(screened(U2, skip=(j, k)), lev[lv])
+                D2 = np.maximum(screened(U2[:len(U2) // 2], skip=(j, k), antipodes=True), lev[lv])  # U2 = [U; -U]
                 nscreen += len(U2)
                 order = np.argsort(D2)[:n_local]
                 half = len(U2) // 2
