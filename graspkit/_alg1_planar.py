@@ -523,6 +523,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     gave_up = np.zeros(N, dtype=bool)
     iters = np.zeros(N, dtype=int)
     eye5 = np.eye(5)
+    fails = np.zeros(N, dtype=int)
     hist = np.empty((N, max_iter + 1))  # the value after each iteration
     hist[:, 0] = val
     for it in range(max_iter):
@@ -604,10 +605,18 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         good = take & (gain >= 0.1 * pr)
         t = gi[take]
         U[t], G[t], X[t], val[t] = un[take], Gn[take], Xn[take], vn[take]
-        lg = gi[good]
+        # the multipliers of the model: those of the last good step's subproblem, or, after a second
+        # failed step in a row, those of the failed subproblem.  Built from stale multipliers with a
+        # wrong active set, the model can be nearly linear and its subproblem ill-conditioned (on the
+        # wedge at rho 0.1 the dual matrix's condition number was ~1e19): its solution is lost to
+        # rounding, and the same failed step came back at every radius down to the floor (23
+        # iterations, then the joint solver; now 6 iterations to the same optimum, 2.9e-11 higher)
+        fails[gi] = np.where(good, 0, fails[gi] + 1)
+        upd = good | (fails[gi] >= 2)
+        lg = gi[upd]
         lam[lg] = 0.0
-        sg = sel[go][good]
-        lam[lg[:, None], sg] = lq[go][good]
+        sg = sel[go][upd]
+        lam[lg[:, None], sg] = lq[go][upd]
         # trust radius: a quarter of a failed step; doubled after a good step that it limited
         rd = np.where(good, np.where((gain >= 0.75 * pr) & (alpha < 1.0), 2.0 * radius[gi], radius[gi]), 0.25 * nd * alpha)
         radius[gi] = rd

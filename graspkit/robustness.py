@@ -63,7 +63,11 @@ bilinear movement components, a log-barrier Riemannian Newton method; its value 
 at ``rho = 1``).  On the 180 seeded cases of grasps 0-59 at ``rho`` in {0.5, 1.5, 2.5} this reached
 values up to 1.1e-2 higher than the alternating ascent it replaced (26 cases rose by more than 1e-9,
 none fell by more than 6e-12), and on the 100 of them where the SQP leaves a start unconverged the
-run took 3.1 times less on average (no case slower).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
+run took 3.1 times less on average (no case slower).  The result is a lower bound of the global
+maximum (attained), not a certified one: against a stronger search of 440 starts abandoning none
+(:func:`graspkit.testing.strong_planar_zeta_star`, bench/check_alg1_global.py) it falls short on one
+of those 188 cases (grasp 42 at 1.5, by 3.6e-2; ``tests/test_alg1_global.py``) with the default six
+starts, on three with four.  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
 force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
 (``method = "force-closure"``; no sample).  The ascent (the only local method on curved regions)
 alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
@@ -1141,6 +1145,19 @@ def _result(P: _Problem, rho: float, tol: float, u: np.ndarray, val: float, g: n
     )
 
 
+#: Default ``n_polish`` of :func:`zeta_star` on planar faces.  6, not 4: against a stronger search
+#: (the SQP from 440 starts without abandoning any, then the joint solver from its 8 best unconverged
+#: ends; bench/check_alg1_global.py) on seeded grasps 0-59 at rho 0.5, 1.5 and 2.5 plus the wedge
+#: (188 cases), 4 starts fell short on 3 cases (grasp 17 at 1.5 by 2.9e-3, 38 at 2.5 by 6.4e-3, 42
+#: at 1.5 by 3.6e-2), 6 on one (42 at 1.5: its better basin is reached only from starts the SQP
+#: abandons), 8 on the same one; 6 costs ~6 % more CPU over the 188 cases and nothing on the wedge
+#: (its first four starts decide).
+_N_POLISH_PLANAR = 6
+#: Default ``n_polish`` with a curved region: each start is an alternating ascent, ~2x the time of
+#: the pipe's zeta*(3) from 6 starts (46 -> 97 ms) for the same value.
+_N_POLISH_CURVED = 4
+
+
 def zeta_star(
     source: Any,
     rho: float,
@@ -1150,7 +1167,7 @@ def zeta_star(
     seed: int | None = 0,
     samples: int = 1500,
     random_starts: int = 200,
-    n_polish: int = 4,
+    n_polish: int | None = None,
     max_iter: int = 200,
     marginal_tol: float = 1e-9,
     certify: float | None = None,
@@ -1176,9 +1193,10 @@ def zeta_star(
         Size of the deterministic sample of the unit sphere.
     random_starts : int, default 200
         Extra seeded random sample points.
-    n_polish : int, default 4
+    n_polish : int, optional
         Best distinct candidates polished locally (planar faces: the SQP, then the joint solver where it
-        does not converge; curved regions: the alternating ascent).
+        does not converge; curved regions: the alternating ascent).  Default ``_N_POLISH_PLANAR`` = 6
+        on planar faces, ``_N_POLISH_CURVED`` = 4 with a curved region (see their comments).
     max_iter : int, default 200
         Iterations of each ascent.
     marginal_tol : float, default 1e-9
@@ -1207,7 +1225,11 @@ def zeta_star(
         certify = _alg1_certificate.check_certify(certify, regs, "a certified verdict")
         certify_budget = int(check_positive(certify_budget, "certify_budget"))
     P = _problem(grasp, regs, kappa, rho)
-    kw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=n_polish, max_iter=max_iter,
+    if n_polish is None:
+        n_polish = _N_POLISH_CURVED if P.curved else _N_POLISH_PLANAR
+    elif isinstance(n_polish, bool) or not isinstance(n_polish, (int, np.integer)) or n_polish < 1:
+        raise SpecError(f"n_polish: must be an integer >= 1, got {n_polish!r}")
+    kw = dict(seed=seed, samples=samples, random_starts=random_starts, n_polish=int(n_polish), max_iter=max_iter,
               marginal_tol=marginal_tol)
     res = _zeta(P, rho, **kw)
     if P.curved and rho > 0.0 and abs(res.zeta_star) <= _LADDER_BAND * P.scale:

@@ -932,3 +932,40 @@ def attained_zeta(grasp: Grasp, u: Any, positions: Any, kappa: float = 1.0) -> n
         d = moved.contacts[0].wrench_basis().T @ u
         out.append(float(zeta(c.model, d, c.mu, c.mu_spin)))
     return np.array(out)
+
+
+def strong_planar_zeta_star(source: Any, rho: float, kappa: float = 1.0, *, random_starts: int = 400,
+                            screened: int = 40, joint_from: int = 8, seed: int = 5) -> tuple[float, np.ndarray]:
+    r"""A stronger, slower search for Algorithm 1's :math:`\zeta^*(\rho, \kappa)` on planar faces than
+    :func:`graspkit.robustness.zeta_star`, to measure how far the latter falls short of the global
+    maximum: the SQP of :mod:`graspkit._alg1_planar` from ``screened`` best points of the deterministic
+    sample plus ``random_starts`` random unit motions, abandoning none, then the joint solver of
+    :mod:`graspkit._alg1_joint` from the ``joint_from`` best ends that did not converge.  Returns
+    ``(value, motion)``: the best exact :math:`\min_i g_i` attained (a lower bound of the true
+    maximum, like zeta_star's own) and its motion."""
+    import warnings
+
+    from . import _alg1_planar as faces
+    from . import robustness as R
+
+    grasp, regs = R._resolve(source)
+    P = R._problem(grasp, regs, kappa, rho)
+    if P.curved:
+        raise GraspkitError("strong_planar_zeta_star: planar faces only")
+    D = R._face_data(P)
+    U = R._sphere_sample(1500, np.random.default_rng(20050404))
+    G, _ = faces.margins(D, U, rho, 16, 3)
+    V = np.random.default_rng(seed).normal(size=(random_starts, 6))
+    S = np.vstack([U[np.argsort(-G.min(axis=1))[:screened]], V / np.linalg.norm(V, axis=1, keepdims=True)])
+    with warnings.catch_warnings():  # hopeless = inf: inf * 0 in the (disabled) abandonment test
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sq = faces.sqp(D, S, rho, P.scale, hopeless=np.inf)
+    k = int(np.argmax(sq.value))
+    best, motion = float(sq.value[k]), sq.u[k]
+    loose = np.flatnonzero(~sq.converged)
+    loose = loose[np.argsort(-sq.value[loose], kind="stable")[:joint_from]]
+    if len(loose):
+        for u, val, _, _ in R._joint_polish(P, rho, [(sq.u[j], sq.x[j]) for j in loose]):
+            if val > best:
+                best, motion = val, u
+    return best, motion

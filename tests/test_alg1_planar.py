@@ -113,30 +113,61 @@ def test_sqp_optimum_is_a_local_maximum(rho, expected):
         assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[0] + 1e-13 * P.scale
 
 
-def test_sqp_converged_ends_are_local_maxima_from_random_starts():
-    # every end the SQP flags converged, from 48 random starts on three seeded grasps, is a local
-    # maximum: the joint solver (graspkit._alg1_joint, an independent local method in (u, x, t), exact
-    # cones) started there does not rise, nor do random nearby unit motions.  Before the check of the
-    # predicted gain's sign, a lane whose subproblem was lost to rounding (gain ~ -1e9) was flagged
-    # converged: on grasp 36 at rho 0.5, 4 of these ends, from which the joint solver rose by ~1e-2 x
-    # scale (36 at 1.5: 3 ends)
+def test_sqp_does_not_stall_on_a_stale_model():
+    # wedge at rho 0.1, from the pipeline's best screened start: with the multipliers of the last good
+    # step only, the subproblem (nearly linear, ill-conditioned) failed again and again at the start
+    # point until the radius floor (23 iterations, unconverged, the joint solver took over).  Now it
+    # converges, to the value the joint solver (graspkit._alg1_joint, an independent local method)
+    # reaches from there, and the point is a local maximum
     from graspkit import _alg1_joint as J
 
+    gf = load_grasp_file(EXAMPLES / "wedge.yaml")
+    rho = 0.1
+    _, P, D = _problem(gf, rho)
+    seen = []
+
+    def spy(D_, U0, *a, **k):
+        seen.append(np.array(U0))
+        return sqp(D_, U0, *a, **k)
+
+    sqp = A.sqp
+    A.sqp = spy
+    try:
+        R.zeta_star(gf, rho)
+    finally:
+        A.sqp = sqp
+    start = seen[0][:1]  # the best screened start
+    res = A.sqp(D, start, rho, P.scale)
+    assert res.converged[0] and res.iterations[0] <= 10
+    ref = J.joint_maximize_many(R._joint(P), start, A.margins(D, start, rho)[1], rho, P.scale)[0]
+    ref_value = A.margins(D, ref.u[None], rho)[0].min()
+    assert ref_value == pytest.approx(-0.0591264540, abs=1e-9)
+    assert res.value[0] == pytest.approx(ref_value, abs=1e-9)
+    V = res.u[0] + 1e-4 * np.random.default_rng(1).normal(size=(200, 6))
+    V /= np.linalg.norm(V, axis=1, keepdims=True)
+    assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[0] + 1e-12 * P.scale
+
+
+def test_sqp_converged_ends_are_local_maxima_from_random_starts():
+    # every end the SQP flags converged, from 48 random starts on three seeded grasps and the wedge,
+    # is a local maximum: no random nearby unit motion (400 at each of three distances) has a larger
+    # min_i g_i.  Before the check of the predicted gain's sign, a lane whose subproblem was lost to
+    # rounding (gain ~ -1e9) was flagged converged at a point with an ascent direction (first-order
+    # residual ~1 x scale): on grasp 36 at rho 0.5, 4 of these 48 ends, on 36 at 1.5, 3
     checked = 0
-    for index, rho in ((36, 0.5), (36, 1.5), (30, 0.5)):
-        _, P, D = _problem(seeded_planar_face_grasp(index), rho)
+    wedge = load_grasp_file(EXAMPLES / "wedge.yaml")
+    rng = np.random.default_rng(1)
+    for index, rho in ((36, 0.5), (36, 1.5), (30, 0.5), ("wedge", 1.0), ("wedge", 4.0)):
+        _, P, D = _problem(wedge if index == "wedge" else seeded_planar_face_grasp(index), rho)
         U = np.random.default_rng(0).normal(size=(48, 6))
         res = A.sqp(D, U / np.linalg.norm(U, axis=1, keepdims=True), rho, P.scale)
-        k = np.flatnonzero(res.converged)
-        ends = J.joint_maximize_many(R._joint(P), res.u[k], res.x[k], rho, P.scale)
-        for j, e in zip(k, ends):
-            if e is not None:
-                assert A.margins(D, e.u[None], rho)[0].min() <= res.value[j] + 1e-9 * P.scale
-            V = res.u[j] + 1e-4 * np.random.default_rng(1).normal(size=(200, 6))
-            V /= np.linalg.norm(V, axis=1, keepdims=True)
-            assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[j] + 1e-12 * P.scale
+        for j in np.flatnonzero(res.converged):
+            for step in (1e-3, 1e-4, 1e-5):
+                V = res.u[j] + step * rng.normal(size=(400, 6))
+                V /= np.linalg.norm(V, axis=1, keepdims=True)
+                assert A.margins(D, V, rho)[0].min(axis=1).max() <= res.value[j] + 1e-12 * P.scale, (index, rho, j)
             checked += 1
-    assert checked >= 2
+    assert checked >= 5
 
 
 def _qp_by_supports(g, K):

@@ -1,0 +1,62 @@
+"""Algorithm 1 on planar faces against a stronger search (graspkit.testing.strong_planar_zeta_star:
+440 starts, none abandoned, the joint solver from the 8 best unconverged ends).
+
+The cases are the three of the 188-case harness (seeded grasps 0-59 at rho 0.5, 1.5, 2.5 and the
+wedge; bench/check_alg1_global.py) where zeta_star with 4 starts fell short of the stronger search
+before this session's changes (6 starts on planar faces, the SQP's multipliers after failed steps).
+"""
+
+import numpy as np
+import pytest
+
+from graspkit.robustness import zeta_star
+from graspkit.testing import attained_zeta, seeded_planar_face_grasp, strong_planar_zeta_star
+
+
+@pytest.mark.parametrize("index, rho, four_starts", [(17, 1.5, -1.249e-16), (38, 2.5, 2.1374110)])
+def test_default_starts_reach_the_stronger_search(index, rho, four_starts):
+    g = seeded_planar_face_grasp(index)
+    strong, _ = strong_planar_zeta_star(g, rho)
+    res = zeta_star(g, rho)
+    # the default (6 starts on planar faces) reaches the stronger search's maximum, which 4 starts
+    # missed (before this session) by 2.9e-3 (grasp 17: a zero value at 2x its rho^s 0.7478) and
+    # 6.4e-3 (grasp 38)
+    assert res.zeta_star >= strong - 1e-9 * max(1.0, abs(strong))
+    assert strong > four_starts + 1e-3
+    # the value is attained: the returned motion and worst contacts, recomputed from the grasp matrix
+    z = attained_zeta(g, res.motion, res.worst_contacts)
+    assert z.min() == pytest.approx(res.zeta_star, abs=1e-9)
+
+
+def test_grasp_42_reaches_the_basin_that_four_starts_abandoned():
+    # grasp 42 at rho 1.5: with 4, 8 or 16 starts and the multipliers of the last good step only, the
+    # better basin (0.9445877) was reached only from SQP starts abandoned below the first converged
+    # one (0.9082386); with the multipliers of a failed subproblem after two failed steps
+    # (graspkit._alg1_planar.sqp) and 6 starts it is reached
+    g = seeded_planar_face_grasp(42)
+    strong, _ = strong_planar_zeta_star(g, 1.5)
+    assert strong == pytest.approx(0.9445877, abs=1e-6)
+    res = zeta_star(g, 1.5)
+    assert res.zeta_star >= strong - 1e-9
+    assert attained_zeta(g, res.motion, res.worst_contacts).min() == pytest.approx(res.zeta_star, abs=1e-9)
+
+
+def test_strong_search_is_attained_and_bounds_zeta_star_on_the_wedge():
+    # on the wedge (paper 003 Example 1; zeta*(4) is checked against the paper in
+    # test_robustness_paper.py) the stronger search agrees with zeta_star to rounding
+    from pathlib import Path
+
+    from graspkit.spec import load_grasp_file
+
+    gf = load_grasp_file(Path(__file__).resolve().parent.parent / "examples" / "wedge.yaml")
+    strong, u = strong_planar_zeta_star(gf, 4.0)
+    assert np.linalg.norm(u) == pytest.approx(1.0, abs=1e-12)
+    assert strong == pytest.approx(zeta_star(gf, 4.0).zeta_star, abs=1e-9)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.5, True, "4"])
+def test_n_polish_must_be_a_positive_integer(bad):
+    from graspkit.errors import SpecError
+
+    with pytest.raises(SpecError, match="n_polish"):
+        zeta_star(seeded_planar_face_grasp(3), 1.0, n_polish=bad)
