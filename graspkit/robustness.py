@@ -65,9 +65,10 @@ values up to 1.1e-2 higher than the alternating ascent it replaced (26 cases ros
 none fell by more than 6e-12), and on the 100 of them where the SQP leaves a start unconverged the
 run took 3.1 times less on average (no case slower).  The result is a lower bound of the global
 maximum (attained), not a certified one: against a stronger search of 440 starts abandoning none
-(:func:`graspkit.testing.strong_planar_zeta_star`, bench/check_alg1_global.py) it falls short on one
-of those 188 cases (grasp 42 at 1.5, by 3.6e-2; ``tests/test_alg1_global.py``) with the default six
-starts, on three with four.  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
+(:func:`graspkit.testing.strong_planar_zeta_star`, bench/check_alg1_global.py) it is never short on
+those 188 cases nor on 126 fresh ones (grasps 60-99 at the same radii plus the wedge); with four
+starts and the SQP's former multiplier rule it was short on three of the 188 (up to 3.6e-2, grasp 42
+at 1.5; ``tests/test_alg1_global.py``).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
 force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
 (``method = "force-closure"``; no sample).  The ascent (the only local method on curved regions)
 alternates (a) the worst-case positions :math:`r_i^*(u)` and (b) the fixed-contact local maximiser of
@@ -1149,9 +1150,10 @@ def _result(P: _Problem, rho: float, tol: float, u: np.ndarray, val: float, g: n
 #: (the SQP from 440 starts without abandoning any, then the joint solver from its 8 best unconverged
 #: ends; bench/check_alg1_global.py) on seeded grasps 0-59 at rho 0.5, 1.5 and 2.5 plus the wedge
 #: (188 cases), 4 starts fell short on 3 cases (grasp 17 at 1.5 by 2.9e-3, 38 at 2.5 by 6.4e-3, 42
-#: at 1.5 by 3.6e-2), 6 on one (42 at 1.5: its better basin is reached only from starts the SQP
-#: abandons), 8 on the same one; 6 costs ~6 % more CPU over the 188 cases and nothing on the wedge
-#: (its first four starts decide).
+#: at 1.5 by 3.6e-2), 6 on one (42), 8 and 16 on the same one; with the SQP's multipliers of a failed
+#: subproblem after two failed steps (graspkit._alg1_planar.sqp), 4 starts fell short on 2 (40 at
+#: rho 1 by 1.7e-3, 36 at 1.5 by 6.0e-3) and 6 on none, nor on 126 fresh cases (grasps 60-99), in
+#: 52 s of CPU over the 188 against 54 s before both changes.
 _N_POLISH_PLANAR = 6
 #: Default ``n_polish`` with a curved region: each start is an alternating ascent, ~2x the time of
 #: the pipe's zeta*(3) from 6 starts (46 -> 97 ms) for the same value.
