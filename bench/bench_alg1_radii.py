@@ -1,9 +1,9 @@
 """Algorithm 1 of paper 003 on Example 1 (the wedge) at every radius of a grid, not only at rho = 4.
 
 bench/bench_robustness.py times zeta*(4) and zeta*(2), the radii of the paper's printed values.  The
-cost of one run depends on the radius: where the optimum is not smooth (a contact at the apex of its
-cone, on the wedge at small radii) the SQP does not converge and the joint solver runs after it, and
-near rho^s the SQP can crawl.  This script prints, for every radius of ``--radii`` (default
+cost of one run depends on the radius: where the SQP does not converge (a non-smooth optimum, or a
+start it cannot abandon) the joint solver runs after it, and near rho^s the SQP can crawl (on the
+wedge at rho 2.6: 52 iterations, the active set found one contact at a time).  This script prints, for every radius of ``--radii`` (default
 0.1, 0.2, ..., 4.0), the best CPU time of ``--repeat`` warm calls (the rho-independent seeds reused,
 as in a zeta*-rho curve) and of cold calls (``--cold``: the seeds computed in the call), the value and
 the local solver used, then the median, the 90th percentile and the maximum over the grid and how many

@@ -35,7 +35,8 @@ tangent coordinates (retraction :math:`u\leftarrow (u + Qd)/\|u + Qd\|`, which a
 :math:`-(u^T\nabla g_i) I` to the Hessian), the Lagrangian Hessian at the multipliers of the last
 accepted step's subproblem (the textbook estimate; re-solving with the subproblem's own multipliers
 when they changed the support, as this module did, cost a third of the time and changed no optimum on
-96 test cases once the subproblem was solved exactly), augmented on the span
+96 test cases once the subproblem was solved exactly; after two failed steps in a row, the failed
+subproblem's own multipliers, see :func:`sqp`), augmented on the span
 of the active gradients' differences and shifted to be positive definite, and the subproblem solved in
 its dual, a quadratic over the simplex of the multipliers of the lowest margins (a primal active-set
 method, :func:`_simplex_qp`).  Steps are shortened to a trust radius and accepted on the exact
@@ -548,7 +549,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             p = np.where(bad[:, None, None], 0.0, p)
             gs = np.where(bad[:, None], 0.0, gs)
         # the subproblem with the Lagrangian Hessian at the current multipliers ls (those of the
-        # last accepted step's subproblem)
+        # last accepted step's subproblem, or of a failed one: see the update below)
         B = _model_hessian(Wi, p, ls * sm, ls > 1e-9, scale)
         try:
             BinvP = np.linalg.solve(B, np.swapaxes(p, 1, 2))  # (n, 5, k)
