@@ -1024,13 +1024,22 @@ def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndar
     return [(u, float(G[k].min()), G[k], X[k]) for k, u in enumerate(ends)]
 
 
+#: Planar faces: an SQP start that comes within this distance of a converged end point (unit motions)
+#: is stopped as converging to it -- the distance ``_JOINT_BAND_NEAR`` takes as "the same basin".
+#: With 1e-4 (the SQP's default) a start crawling at ~0.045 from the converged end, never nearer, ran
+#: on (wedge rho 2: 16 iterations instead of 7, zeta*(2) 30 -> 20 ms with 0.1; zeta*(4) 21 -> 18);
+#: values within 3e-14 of 1e-4's on the 188 seeded cases (grasps 0-59 at rho 0.5, 1.5, 2.5, the wedge),
+#: and on grasps 100-139 at those radii within 3e-12 of the code before this session's SQP changes.
+_SQP_MEET = 0.1
+
+
 def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
     within ``_JOINT_BAND`` of the best, the joint solver (:mod:`graspkit._alg1_joint`).  Returns (best, converged ends, starts left for the alternating
     ascent, method)."""
-    sq = _faces.sqp(_face_data(P), starts, rho, P.scale)
+    sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET)
     method = "sample+sqp"
     best = None
     ends: list[np.ndarray] = []
