@@ -66,7 +66,8 @@ none fell by more than 6e-12), and on the 100 of them where the SQP leaves a sta
 run took 3.1 times less on average (no case slower).  The result is a lower bound of the global
 maximum (attained), not a certified one: against a stronger search of 440 starts abandoning none
 (:func:`graspkit.testing.strong_planar_zeta_star`, bench/check_alg1_global.py) it is never short on
-those 188 cases nor on 126 fresh ones (grasps 60-99 at the same radii plus the wedge); with four
+those 188 cases nor on 126 fresh ones (grasps 60-99 at the same radii plus the wedge), and short on 2
+of grasps 100-139 (103 at 0.5 by 5.8e-3, 104 at 1.5 by 8.5e-4, as before these changes); with four
 starts and the SQP's former multiplier rule it was short on three of the 188 (up to 3.6e-2, grasp 42
 at 1.5; ``tests/test_alg1_global.py``).  At ``rho = 0`` the contacts are fixed and :math:`\zeta^*(0)` is the
 force-closure quality, computed by :func:`graspkit.closure.force_closure` with a certified bracket
