@@ -27,16 +27,14 @@ from graspkit.robustness import _problem
 from graspkit.spec import load_grasp_file
 from graspkit.testing import seeded_planar_face_grasp
 
+from _timing import best_cpu
+
 EX = Path(__file__).resolve().parents[1] / "examples"
 
 
 def best_of(f, repeat):
-    out, best = None, float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t)
-    return out, best
+    """Best wall time of ``repeat`` calls (see ``_timing.best_cpu``)."""
+    return best_cpu(f, repeat, clock=time.perf_counter)
 
 
 def cases(indices):
