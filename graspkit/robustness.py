@@ -1322,12 +1322,13 @@ class RhoSResult:
         local solves.
     note : str
         Why ``"direct"`` was answered by Brent's method (the structural local refinement did not
-        converge, or no local solve of the curved method passed its checks), else empty.
+        converge, or no local solve of the curved method passed its checks), or by the branch and
+        bound (the planar check failed), else empty.
     rest : tuple of int
         Curved method: the contacts at rest (:math:`\delta_i = 0`, on the rotation axis) in the
         mode that gave ``rho_s``.
     lower_bound : float
-        Structural method with ``certify``: a certified lower bound of :math:`\rho^s` (the branch and
+        Structural method with ``certify`` (or after a failed check, at a relative gap of 1e-2): a certified lower bound of :math:`\rho^s` (the branch and
         bound of :mod:`graspkit._rho_s_bound`: every rotation direction is covered by a cap whose
         relaxed convex problem, checked by a dual point, is at least this); the grasp tolerates every
         placement within ``lower_bound``.  ``nan`` when not computed.
@@ -1473,6 +1474,55 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
                     entry.pop(skey, None)
 
 
+#: Planar faces: when the check fails (Algorithm 1 still finds a consistent motion below the search's value
+#: after the rounds of local solves), the branch and bound of :func:`graspkit._rho_s_bound.certify` to this
+#: relative gap replaces the search (see :func:`_planar_check_fallback`).
+_CHECK_FALLBACK_RTOL = 1e-2
+
+
+def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_min: float, budget: int,
+                           zkw: dict[str, Any], nominal: np.ndarray, zero_rtol: float, point: tuple, note: str):
+    r"""The planar check failed: Algorithm 1 finds a consistent motion below the search's value ``point[0]``
+    and the local solves from its rotation do not improve it -- typically a minimum with several hard
+    contacts on the rotation axis, which no strictly feasible point attains (:mod:`graspkit._rho_s_line`;
+    seeded grasp 234 at kappa 1: three, the search 2.044 from 1000 samples and from 5000, the check's
+    local solve 0.9733, the true value 0.7255513).  The branch and bound of
+    :func:`graspkit._rho_s_bound.certify` (``_CHECK_FALLBACK_RTOL``, at most ``budget`` SOCPs) brackets the
+    minimum; from its attained point, when two or more hard contacts are on the axis there, a pattern
+    search over the rotations about a line through them (:func:`graspkit._rho_s_line.descend_on_axis`)
+    polishes the value; then the check runs once more.  Returns ``(value, eps, phi, x, gap, lower,
+    certified, note, solves, checked, check_zeta)``: the smallest attained value found, the branch and
+    bound's certified lower bound and whether it reached its tolerance."""
+    from . import _rho_s_bound as bd
+    from . import _rho_s_line as ln
+    from . import _rho_s_structural as st
+
+    value, eps, phi, x, gap = point
+    with np.errstate(all="ignore"):  # the branch and bound's barrier overflows on caps it then prunes
+        b = bd.certify(D, cap, rtol=_CHECK_FALLBACK_RTOL, max_solves=budget, seeds=phi[None])
+    solves = b.solves
+    found = value
+    if b.upper < value:
+        value, eps, phi, x, gap = float(b.upper), b.eps, b.phi, b.x, 0.0
+        S = ln.axis_set(D, phi, (eps + np.cross(phi, D.c)) / D.L, x / D.L)
+        if S.sum() >= 2:
+            v2, ph2 = ln.descend_on_axis(D, S, phi, cap)
+            if v2 * D.L < value:
+                val, E, X, gp = st.attained_v(D, ph2[None], cap, tau_min, S[None])
+                solves += 2
+                if val[0] * D.L < value:
+                    value, phi, x, gap = float(val[0] * D.L), ph2, X[0] * D.L, float(gp[0] * D.L)
+                    eps = E[0] * D.L - np.cross(ph2, D.c)
+    lower, certified = min(float(b.lower), upper), bool(b.converged)
+    u0 = np.concatenate([eps, phi])
+    z = _planar_check(P, (1.0 - _CURVED_CHECK) * value, zkw, nominal, u0 / np.linalg.norm(u0))
+    check_zeta = z.zeta_star / P.scale
+    checked = bool(z.zeta_star < -zero_rtol * P.scale)
+    note = (f"{note}; the branch and bound of certify (rtol {_CHECK_FALLBACK_RTOL:g}) replaced the search's "
+            f"{found:.10g} by {value:.10g} (certified >= {lower:.10g})"
+            + ("" if checked else "; Algorithm 1 still finds a consistent motion below it"))
+    return value, eps, phi, x, gap, lower, certified, note, solves, checked, check_zeta
+
 def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int,
                       certify: float | None = None, certify_budget: int = 50_000,
                       zkw: dict[str, Any] | None = None, zero_rtol: float = 1e-12,
@@ -1488,8 +1538,9 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     zeta*/scale); else its motion is consistent below the value, so the search missed that basin:
     its rotation seeds a local solve (:func:`graspkit._rho_s_structural.search` with ``seeds`` only,
     whose convex solve at that rotation is already at most the check radius), and the check runs again
-    at the new value, at most ``_PLANAR_CHECK_ROUNDS`` rounds.  A check that still fails sets ``note``
-    (the caller then also runs Brent's method and keeps the smaller value).
+    at the new value, at most ``_PLANAR_CHECK_ROUNDS`` rounds.  A check that still fails runs
+    :func:`_planar_check_fallback` (the branch and bound) and sets ``note``, ``lower_bound`` and
+    ``certified``.
 
     ``cont`` (a :class:`graspkit._rho_s_structural.CurveContinuation`, from :func:`rho_s_curve`): the
     nominal test is skipped when it says the grasp is force-closure at every kappa and there is no check
@@ -1560,6 +1611,11 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
             note = "" if again.refined else "direct: the local refinement of the best rotation did not converge"
         else:
             note = "direct: Algorithm 1 still finds consistent motions below the value"
+        if not checked and rounds and math.isfinite(value) and value <= upper:
+            value, eps, phi, x, gap, lower, certified, note, more, checked, check_zeta = _planar_check_fallback(
+                P, D, cap, upper, tau_min, certify_budget, zkw, fc0.motion, zero_rtol, (value, eps, phi, x, gap), note)
+            solves += more
+            rounds += 1
     if not math.isfinite(value) or value > upper:
         return RhoSResult(upper, 1.0, "direct", upper, True, (), 1, (upper, upper), rho_U, solves=solves,
                           note=note, lower_bound=lower, certified=certified, checked=checked,
@@ -1807,8 +1863,12 @@ def rho_s(
         ``"direct"`` on planar faces (without ``certify``): the same check (at ``upper`` when
         ``limited_by_rho_U``), Algorithm 1 with the settings above but at most 10 iterations per
         alternating ascent; a consistent motion it finds seeds the structural local solve from its
-        rotation (up to 3 rounds; then ``note`` says so and Brent's method runs too, the smaller value
-        kept).  ``checked`` and ``check_zeta`` report it.  With 300 sphere samples seeded grasp 59
+        rotation (up to 3 rounds; then the branch and bound of ``certify`` at a relative gap of 1e-2
+        brackets the minimum, its attained point replaces the search's when lower, polished over the
+        rotations about a line through the hard contacts on its axis, and ``note``, ``lower_bound`` and
+        ``certified`` say so: seeded grasp 234 at kappa 1, three hard contacts on the axis, 0.9733 ->
+        0.7255515 against the certified [0.7255506, 0.7255513], ~12 s).  ``checked`` and ``check_zeta``
+        report it.  With 300 sphere samples seeded grasp 59
         returned 1.2291539 unchecked (Algorithm 1 finds a consistent motion at 1.2046); the check
         brings it to 1.1916282 in one round.  Cost: one run of Algorithm 1, given the search's motion
         and the nominal one as seeds, when it passes (it did on all 65 non-trivial cases of seeded grasps
