@@ -1480,6 +1480,26 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
 _CHECK_FALLBACK_RTOL = 1e-2
 
 
+def _polish_on_axis(D: Any, cap: float, tau_min: float, point: tuple) -> tuple:
+    """An attained point ``(value, eps, phi, x, gap)`` of the structural problem (original units, the
+    translation at the frame origin), lowered when two or more hard contacts are on its rotation axis
+    by :func:`graspkit._rho_s_line.polish_line` over the rotations about a line through them, the value
+    re-solved and re-checked at the new direction by :func:`graspkit._rho_s_structural.attained_v` with
+    those contacts held on the axis (else unchanged)."""
+    from . import _rho_s_line as ln
+    from . import _rho_s_structural as st
+
+    value, eps, phi, x, gap = point
+    e, xs = (eps + np.cross(phi, D.c)) / D.L, x / D.L
+    S = ln.axis_set(D, phi, e, xs)
+    if S.sum() < 2:
+        return point
+    ph, _ = ln.polish_line(D, S, phi, e, xs)
+    val, E, X, gp = st.attained_v(D, ph[None], cap, tau_min, S[None])
+    if not val[0] * D.L < value:
+        return point
+    return float(val[0] * D.L), E[0] * D.L - np.cross(ph, D.c), ph, X[0] * D.L, float(gp[0] * D.L)
+
 def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_min: float, budget: int,
                            zkw: dict[str, Any], nominal: np.ndarray, zero_rtol: float, point: tuple, note: str):
     r"""The planar check failed: Algorithm 1 finds a consistent motion below the search's value ``point[0]``
@@ -1488,31 +1508,20 @@ def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_mi
     seeded grasp 234 at kappa 1: three, the search 2.044 from 1000 samples and from 5000, the check's
     local solve 0.9733, the true value 0.7255513).  The branch and bound of
     :func:`graspkit._rho_s_bound.certify` (``_CHECK_FALLBACK_RTOL``, at most ``budget`` SOCPs) brackets the
-    minimum; from its attained point, when two or more hard contacts are on the axis there, a pattern
-    search over the rotations about a line through them (:func:`graspkit._rho_s_line.descend_on_axis`)
+    minimum; from its attained point, when two or more hard contacts are on the axis there, a local
+    solve over the rotations about a line through them (:func:`graspkit._rho_s_line.polish_line`)
     polishes the value; then the check runs once more.  Returns ``(value, eps, phi, x, gap, lower,
     certified, note, solves, checked, check_zeta)``: the smallest attained value found, the branch and
     bound's certified lower bound and whether it reached its tolerance."""
     from . import _rho_s_bound as bd
-    from . import _rho_s_line as ln
-    from . import _rho_s_structural as st
 
     value, eps, phi, x, gap = point
-    with np.errstate(all="ignore"):  # the branch and bound's barrier overflows on caps it then prunes
+    with np.errstate(all="ignore"):  # line-search trials of caps it then prunes overflow to inf (rejected)
         b = bd.certify(D, cap, rtol=_CHECK_FALLBACK_RTOL, max_solves=budget, seeds=phi[None])
     solves = b.solves
     found = value
     if b.upper < value:
-        value, eps, phi, x, gap = float(b.upper), b.eps, b.phi, b.x, 0.0
-        S = ln.axis_set(D, phi, (eps + np.cross(phi, D.c)) / D.L, x / D.L)
-        if S.sum() >= 2:
-            v2, ph2 = ln.descend_on_axis(D, S, phi, cap)
-            if v2 * D.L < value:
-                val, E, X, gp = st.attained_v(D, ph2[None], cap, tau_min, S[None])
-                solves += 2
-                if val[0] * D.L < value:
-                    value, phi, x, gap = float(val[0] * D.L), ph2, X[0] * D.L, float(gp[0] * D.L)
-                    eps = E[0] * D.L - np.cross(ph2, D.c)
+        value, eps, phi, x, gap = _polish_on_axis(D, cap, tau_min, (float(b.upper), b.eps, b.phi, b.x, 0.0))
     lower, certified = min(float(b.lower), upper), bool(b.converged)
     u0 = np.concatenate([eps, phi])
     z = _planar_check(P, (1.0 - _CURVED_CHECK) * value, zkw, nominal, u0 / np.linalg.norm(u0))
@@ -1579,12 +1588,13 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     if certify is not None:
         from . import _rho_s_bound as bd
 
-        b = bd.certify(D, cap, rtol=certify, max_solves=certify_budget,
-                       seeds=res.phi[None] if math.isfinite(res.value) else None)
+        with np.errstate(all="ignore"):  # line-search trials of caps it then prunes overflow to inf (rejected)
+            b = bd.certify(D, cap, rtol=certify, max_solves=certify_budget,
+                           seeds=res.phi[None] if math.isfinite(res.value) else None)
         solves += b.solves
         lower, certified = min(float(b.lower), upper), bool(b.converged)
         if b.upper < value:  # the branch and bound found a lower attained point (e.g. a contact on the axis)
-            value, eps, phi, x, gap = float(b.upper), b.eps, b.phi, b.x, 0.0
+            value, eps, phi, x, gap = _polish_on_axis(D, cap, tau_min, (float(b.upper), b.eps, b.phi, b.x, 0.0))
             note = ""
     rounds, checked, check_zeta = 0, False, math.nan
     if zkw is not None and certify is None:
@@ -1867,7 +1877,7 @@ def rho_s(
         brackets the minimum, its attained point replaces the search's when lower, polished over the
         rotations about a line through the hard contacts on its axis, and ``note``, ``lower_bound`` and
         ``certified`` say so: seeded grasp 234 at kappa 1, three hard contacts on the axis, 0.9733 ->
-        0.7255515 against the certified [0.7255506, 0.7255513], ~12 s).  ``checked`` and ``check_zeta``
+        0.7255513 against the certified [0.7255506, 0.7255513], ~12 s).  ``checked`` and ``check_zeta``
         report it.  With 300 sphere samples seeded grasp 59
         returned 1.2291539 unchecked (Algorithm 1 finds a consistent motion at 1.2046); the check
         brings it to 1.1916282 in one round.  Cost: one run of Algorithm 1, given the search's motion

@@ -33,9 +33,9 @@ def g234():
 
 def test_value_within_the_certified_bracket(g234):
     _, r = g234
-    # attained, so an upper bound: at least the certified lower end; the pattern search over the
-    # rotations about the line stops 2e-7 (relative) above the rtol-1e-6 branch and bound's attained value
-    assert LOWER_1E6 <= r.rho_s <= UPPER_1E6 * (1 + 5e-7)
+    # attained, so an upper bound: at least the certified lower end; the local solve over the rotations
+    # about the line reaches 0.7255513043, below the rtol-1e-6 branch and bound's attained 0.725551306
+    assert LOWER_1E6 <= r.rho_s <= UPPER_1E6 * (1 + 1e-9)
     assert r.lower_bound <= LOWER_1E6  # the fallback's own certified lower bound (rtol 1e-2)
     assert r.lower_bound >= r.rho_s * (1 - 1e-2) * (1 - 1e-12)
     assert r.certified
@@ -53,3 +53,15 @@ def test_returned_motion_is_consistent_and_rotates_about_three_contacts(g234):
     delta = eps[None] + np.cross(phi[None], r.worst_contacts)
     still = np.linalg.norm(delta, axis=1) <= 1e-7 * np.linalg.norm(r.motion)
     assert list(np.flatnonzero(still)) == [0, 1, 3]
+
+
+def test_certify_polishes_the_branch_and_bounds_point_on_the_axis():
+    # certify=1e-2 alone attained 0.7256481 (its best point, 1.3e-4 above the minimum); the local solve over
+    # the rotations about the line through the three contacts on its axis lowers it to the fallback's value
+    g = seeded_planar_face_grasp(234)
+    r = rho_s(g, 1.0, upper=10.0, certify=1e-2)
+    assert r.certified
+    assert LOWER_1E6 <= r.rho_s <= UPPER_1E6 * (1 + 1e-9)
+    assert r.lower_bound <= LOWER_1E6
+    z = attained_zeta(g, r.motion, r.worst_contacts)
+    assert z.min() >= -1e-9 * wrench_terms(g.reduced(1.0)).scale
