@@ -27,6 +27,17 @@ Grasps 100-199 at kappa 1 (47 with rho^s > 0, ``--rotations 2``): none too high;
 all, a median 2.1x (+0.49 s, at most +1.65 s).  With ``--samples 300``: grasp 59 too high (1.2291539; Algorithm 1
 attains a consistent placement at 0.999 of it and still at 0.98, 1.2046); checked: 1.1916282 in 2 rounds.
 
+Measured (2cc4ebd-19b4ce8, the checked value only, grasps 0-599 at kappa 1 and 2, 391 with rho^s > 0): the check failed on
+3 (grasps 234, 415, 445 at kappa 1), each now answered by the branch and bound fallback of
+graspkit.robustness._planar_check_fallback: 234 0.9733 -> 0.7255513 (three hard contacts on the rotation axis;
+the search alone 2.044 at 1000 and at 5000 samples), 415 4.6004 -> 3.5784, 445 unchanged (certified >= 3.2299),
+at 13-37 s each.  Default value against ``certify=1e-3`` on grasps 0-99 at kappa 1 (42 with rho^s > 0): equal
+to 1e-6 on all (bracket closed on 39; on grasps 7, 68, 80 the budget of 60,000 SOCPs left it 0.1-0.6 % wide).
+300 samples against 1000 (checked): equal to 1e-7 on 599 of 600 cases of grasps 0-299, and 234 is equal with the
+fallback; on grasps 300-599, 445 at kappa 1 is 6.9e-5 higher, 5 more cases take the fallbacks (Brent's method,
+the branch and bound), and the total CPU is 9 % higher although the median case is 1.26x faster: the default
+stays 1000.
+
 Run:  PYTHONPATH=. /tmp/venv/bin/python bench/check_rho_s_structural.py [--grasps 0-99] [--kappa 1 2]
       [--dense 5000] [--no-checked] > audit.jsonl
 """
