@@ -9,11 +9,27 @@ common at the optimum) is handled without special cases.  The barrier weight ``t
 ``tau0`` to ``tau_min`` (relative to the problem's scale) by factors of ``tau_factor``; each stage is
 solved by (Riemannian, on the sphere) Newton steps with a backtracking line search.
 
+Two ways to follow the path (``follow``):
+
+* ``"strict"`` (the default): every stage is centred to a Newton decrement of ``1e-15 max(1, tau)``,
+  each starting from the previous stage's centre.
+* ``"predict"``: a stage starts from the tangent predictor of the central path
+  :math:`z(\tau') \approx z(\tau) + (\tau' - \tau)\, dz/d\tau`, with
+  :math:`dz/d\tau = H^{-1} e_t / \tau` (differentiating the centring condition
+  :math:`e_t + \tau\nabla\Phi = 0`; *H* the Riemannian Hessian of the barrier objective at the centre,
+  already factored by the last Newton iteration), halved until it stays inside the barrier's domain;
+  intermediate stages are centred loosely (decrement :math:`\le 10^{-3}\tau`), only the last one
+  strictly.  The standard predictor-corrector practice of path following: the last stage's centre, the
+  returned point, is the same as the strict path's (to rounding) whenever both reach the same local
+  maximum, in about a third of the Newton iterations.
+
 These are internal: :func:`graspkit.closure.force_closure` decides where to start them and how to
 certify the result.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -21,64 +37,92 @@ from ._wrench_sets import WrenchTerms
 
 __all__ = ["maximize_on_sphere", "maximize_in_ball"]
 
+#: Decrement tolerance of the last stage, relative to max(1, tau): centred to rounding.
+STRICT_DECREMENT = 1e-15
+#: Decrement tolerance of an intermediate stage of the ``"predict"`` path, relative to tau.
+LOOSE_DECREMENT = 1e-3
+#: The ``"predict"`` path centres strictly while tau > PREDICT_BELOW (relative to the scale; with the
+#: default weights the stages 1e-2 and 1e-4): the early stages decide which local maximum the path
+#: reaches, and a loosely centred first stage was seen to reach a different one.
+PREDICT_BELOW = 1e-5
+
 
 class _Problem:
-    """Constant data of one barrier problem, precomputed once: term rows g_j = (c_j, -1) and the
-    constant Hessians of the barrier arguments s_j(z) (quadratic in z = (u, t))."""
+    """Constant data of one barrier problem, precomputed once: term rows g_j = (c_j, -1), the c_j and B_j
+    side by side (one product gives every ``c_j^T u`` and ``B_j^T u``), the B_j zero-padded to the
+    n = w + 1 coordinates z = (u, t), and the constant Hessians of the barrier arguments s_j(z)
+    (quadratic in z), flattened: every evaluation is a few matrix products on the stacked terms."""
 
     def __init__(self, terms: WrenchTerms, ball: bool) -> None:
         J, w = terms.c.shape
-        self.w = w
+        n = w + 1
+        self.w, self.n, self.J = w, n, J
         self.ball = ball
         self.c = terms.c
-        self.B = terms.B
-        self.soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
+        soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
+        self.soc = soc.astype(float)  # 1 for a cone term, 0 for a linear (frictionless) one
+        self.lin = 1.0 - self.soc
         self.g = np.concatenate([terms.c, -np.ones((J, 1))], axis=1)  # (J, n)
-        self.Bt = np.concatenate([terms.B, np.zeros((J, 1, 3))], axis=1)  # (J, n, 3)
-        hs = 2 * np.einsum("jn,jm->jnm", self.g, self.g) - 2 * np.einsum("jnk,jmk->jnm", self.Bt, self.Bt)
-        self.hess_s = np.where(self.soc[:, None, None], hs, 0.0)
+        # [c_1 .. c_J | B_1 .. B_J]: u @ CB = (c_j^T u)_j followed by the y_j = B_j^T u, row by row
+        self.CB = np.concatenate([terms.c.T, terms.B.transpose(1, 0, 2).reshape(w, 3 * J)], axis=1)
+        Bt = np.concatenate([terms.B, np.zeros((J, 1, 3))], axis=1)  # (J, n, 3)
+        # block-diagonal: y_flat @ BY = ((B_j y_j, 0))_j flattened, (3J, J n)
+        BY = np.zeros((J, 3, J, n))
+        BY[np.arange(J), :, np.arange(J), :] = Bt.transpose(0, 2, 1)
+        self.BY = BY.reshape(3 * J, J * n)
+        hs = 2 * np.einsum("jn,jm->jnm", self.g, self.g) - 2 * np.einsum("jnk,jmk->jnm", Bt, Bt)
+        self.hess_s = (hs * self.soc[:, None, None]).reshape(J, n * n)
 
     def parts(self, u: np.ndarray, t: float):
-        a = self.c @ u - t
-        y = u @ self.B
-        s = np.where(self.soc, a * a - (y * y).sum(axis=1), a)
+        """``a_j = c_j^T u - t``, ``y_j = B_j^T u`` (flat, 3J) and the barrier arguments ``s_j``
+        (``a_j^2 - |y_j|^2`` for a cone term, ``a_j`` for a linear one; ``|y_j|^2`` from ``y_j``, not as a
+        quadratic form in ``u``: near the cone's boundary at small ``tau`` that keeps ``s_j`` accurate)."""
+        J = self.J
+        r = u @ self.CB
+        a = r[:J] - t
+        y = r[J:]
+        s = a * (a * self.soc + self.lin) - (y * y).reshape(J, 3).sum(axis=1)
         return a, y, s
 
-    def feasible(self, u: np.ndarray, t: float) -> bool:
-        return self.objective(u, t, 1.0) is not None
-
-    def objective(self, u: np.ndarray, t: float, tau: float) -> float | None:
-        """Barrier objective, or None outside its domain."""
-        a, _, s = self.parts(u, t)
-        if a.min() <= 0 or s.min() <= 0:
-            return None
-        val = t + tau * float(np.log(s).sum())
+    def evaluate(self, u: np.ndarray, t: float, tau: float):
+        """``(objective, parts)``, objective None outside the barrier's domain."""
+        p = self.parts(u, t)
+        a, _, s = p
+        if min(a.tolist()) <= 0:
+            return None, p
+        try:
+            logs = math.fsum(map(math.log, s.tolist()))
+        except ValueError:  # some s_j <= 0
+            return None, p
+        val = t + tau * logs
         if self.ball:
             q = 1.0 - float(u @ u)
             if q <= 0:
-                return None
-            val += tau * np.log(q)
-        return val
+                return None, p
+            val += tau * math.log(q)
+        return val, p
 
-    def derivatives(self, u: np.ndarray, t: float, tau: float):
+    def feasible(self, u: np.ndarray, t: float) -> bool:
+        return self.evaluate(u, t, 1.0)[0] is not None
+
+    def derivatives(self, u: np.ndarray, t: float, tau: float, parts=None):
         """Gradient (n,) and Hessian (n, n) of the barrier objective in z = (u, t)."""
-        w = self.w
-        a, y, s = self.parts(u, t)
-        By = (self.Bt @ y[:, :, None])[:, :, 0]
-        grad_s = np.where(self.soc[:, None], 2 * a[:, None] * self.g - 2 * By, self.g)
-        dphi = grad_s / s[:, None]
+        a, y, s = self.parts(u, t) if parts is None else parts
+        n = self.n
+        r = 1.0 / s
+        By = (y @ self.BY).reshape(self.J, n)
+        dphi = self.g * ((2 * a * self.soc + self.lin) * r)[:, None] - By * (2 * r)[:, None]
         grad = tau * dphi.sum(axis=0)
-        grad[w] += 1.0
-        hess = tau * (np.tensordot(1.0 / s, self.hess_s, axes=1) - dphi.T @ dphi)
+        grad[self.w] += 1.0
+        hess = tau * ((r @ self.hess_s).reshape(n, n) - dphi.T @ dphi)
         if self.ball:
-            q = 1.0 - u @ u
-            gb = np.zeros(w + 1)
+            w = self.w
+            q = 1.0 - float(u @ u)
+            gb = np.zeros(n)
             gb[:w] = -2 * u / q
-            hb = np.zeros((w + 1, w + 1))
-            hb[:w, :w] = -2 * np.eye(w) / q
-            hb -= np.outer(gb, gb)
+            hess[:w, :w] -= (2 * tau / q) * np.eye(w)
+            hess -= tau * np.outer(gb, gb)
             grad += tau * gb
-            hess += tau * hb
         return grad, hess
 
 
@@ -103,70 +147,156 @@ def _others(w: int, k: int) -> np.ndarray:
     return hit
 
 
-def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15):
-    w = u.shape[0]
-    f0 = None  # the objective at (u, t): carried over from the accepted trial point
+_KEPT: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _kept(n: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices 0..n-1 except k, and the flat indices of the (n-1, n-1) block they keep of an (n, n)
+    matrix; cached."""
+    hit = _KEPT.get((n, k))
+    if hit is None:
+        keep = np.delete(np.arange(n), k)
+        hit = _KEPT[(n, k)] = (keep, (keep[:, None] * n + keep[None, :]).ravel())
+    return hit
+
+
+class _Step:
+    """The Newton system of a stage's last iterate: the Householder reflection (``v``, ``beta``) and
+    the kept coordinates of the tangent basis (None in the ball), and the eigen decomposition of the
+    reduced Hessian with its shift; the predictor of the next stage reuses it."""
+
+    __slots__ = ("v", "beta", "keep", "evals", "evecs", "shift")
+
+    def __init__(self, v, beta, keep, evals, evecs, shift):
+        self.v, self.beta, self.keep = v, beta, keep
+        self.evals, self.evecs, self.shift = evals, evecs, shift
+
+    def ambient(self, d: np.ndarray) -> np.ndarray:
+        """A reduced direction ``d`` in the coordinates z = (u, t): ``(Z d)`` with Z the tangent basis
+        (the Householder reflection's columns except k, and e_t)."""
+        if self.v is None:
+            return d
+        full = np.zeros(len(self.v))
+        full[self.keep] = d
+        return full - (self.beta * float(self.v @ full)) * self.v
+
+
+def _newton_system(pb: _Problem, u, t, tau, sphere, parts):
+    """Reduced gradient and Hessian of the barrier objective at (u, t), and the reflection data.
+
+    On the sphere the tangent basis is the Householder reflection ``P = I - beta v v^T`` (``v = u +-
+    e_k``, padded with 0 for t) without its column k: ``Z^T hess Z`` is ``P hess P`` without row and
+    column k, formed as the rank-2 update ``hess - beta (v q^T + q v^T)``,
+    ``q = hess v - (beta v^T hess v / 2) v``; the Riemannian term ``-lambda I`` (``lambda = u^T grad_u``)
+    is subtracted on the tangent diagonal."""
+    grad, hess = pb.derivatives(u, t, tau, parts)
+    if not sphere:
+        return None, None, None, grad, hess
+    w, n = pb.w, pb.n
+    k = int(np.argmax(np.abs(u)))
+    v = np.zeros(n)
+    v[:w] = u
+    v[k] += math.copysign(1.0, float(u[k]))
+    beta = 2.0 / float(v @ v)
+    p = hess @ v
+    q = p - (0.5 * beta * float(v @ p)) * v
+    M = np.multiply.outer(v, q)
+    keep, flat = _kept(n, k)
+    H = (hess - beta * (M + M.T)).take(flat).reshape(w, w)
+    H.flat[0 : (w - 1) * (w + 1) : w + 1] -= float(u @ grad[:w])  # the first w-1 diagonal entries
+    g = (grad - (beta * float(v @ grad)) * v).take(keep)
+    return v, beta, keep, g, H
+
+
+def _move(u, t, dz, step, sphere):
+    un = u + step * dz[:-1]
+    if sphere:
+        un /= math.sqrt(float(un @ un))
+    return un, t + step * float(dz[-1])
+
+
+def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15, f0=None, parts=None):
+    """Newton iterations at fixed ``tau`` until the decrement is <= ``tol * max(1, tau)``.
+
+    Returns ``(u, t, f, parts, step)``: the point, its objective and parts, and the Newton system of
+    the last iterate (a :class:`_Step`, None when the stage stopped on a failed line search)."""
+    last = None
     for _ in range(max_iter):
-        grad, hess = pb.derivatives(u, t, tau)
-        if sphere:
-            Q = _tangent_basis(u)
-            Z = np.zeros((w + 1, w))
-            Z[:w, : w - 1] = Q
-            Z[w, w - 1] = 1.0
-            lam = float(u @ grad[:w])
-            H = Z.T @ hess @ Z
-            H[: w - 1, : w - 1] -= lam * np.eye(w - 1)
-            g = Z.T @ grad
-        else:
-            H, g = hess, grad
+        if parts is None:
+            f0, parts = pb.evaluate(u, t, tau)
+        v, beta, keep, g, H = _newton_system(pb, u, t, tau, sphere, parts)
         evals, evecs = np.linalg.eigh(0.5 * (H + H.T))
-        shift = max(0.0, evals.max() + 1e-12 * max(1.0, abs(evals).max()))
+        top = float(evals[-1])
+        shift = max(0.0, top + 1e-12 * max(1.0, top, -float(evals[0])))
         # Newton direction for maximisation: solve (-H + shift) d = g
-        d = evecs @ ((evecs.T @ g) / (shift - evals))
+        d = evecs @ ((g @ evecs) / (shift - evals))
         decrement = float(g @ d)
+        last = _Step(v, beta, keep, evals, evecs, shift)
         if decrement <= tol * max(1.0, tau):
             break
         if f0 is None:
-            f0 = pb.objective(u, t, tau)
+            f0 = pb.evaluate(u, t, tau)[0]
+        dz = last.ambient(d)
         step = 1.0
         while step > 1e-20:
-            if sphere:
-                du = Z[:w] @ (step * d)
-                un = u + du
-                un /= np.linalg.norm(un)
-                tn = t + step * d[-1]
-            else:
-                un = u + step * d[:w]
-                tn = t + step * d[w]
-            fn = pb.objective(un, tn, tau)
+            un, tn = _move(u, t, dz, step, sphere)
+            fn, pn = pb.evaluate(un, tn, tau)
             if fn is not None:
                 if fn >= f0 + 0.25 * step * decrement or (step < 1e-12 and fn >= f0):
                     break
             step *= 0.5
         else:
-            break
-        if step <= 1e-20:
-            break
-        u, t, f0 = un, tn, fn
-    return u, t
+            return u, t, f0, parts, None
+        u, t, f0, parts = un, tn, fn, pn
+    return u, t, f0, parts, last
 
 
-def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: float, tau_min: float, tau_factor: float):
+def _predict(pb: _Problem, u, t, tau_new, tau, sphere, last: _Step):
+    """The tangent predictor of the central path from the centre (u, t) at ``tau`` to ``tau_new``,
+    halved until inside the domain: ``(u, t, objective at tau_new, parts)``, or the centre itself."""
+    e_t = last.evecs[-1]  # e_t in the eigenbasis (the last reduced coordinate is t)
+    d = (1.0 - tau_new / tau) * (last.evecs @ (e_t / (last.shift - last.evals)))
+    dz = last.ambient(d)
+    step = 1.0
+    while step > 1e-3:
+        un, tn = _move(u, t, dz, step, sphere)
+        fn, pn = pb.evaluate(un, tn, tau_new)
+        if fn is not None:
+            return un, tn, fn, pn
+        step *= 0.5
+    return u, t, None, None
+
+
+def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: float, tau_min: float, tau_factor: float,
+           follow: str = "strict", predict_below: float | None = None):
+    if follow not in ("strict", "predict"):
+        raise ValueError(f"follow: must be 'strict' or 'predict', got {follow!r}")
+    if predict_below is None:
+        predict_below = PREDICT_BELOW
     pb = _Problem(terms, ball)
     S = terms.scale
     u = np.asarray(u0, dtype=float).copy()
     if sphere:
-        u /= np.linalg.norm(u)
+        u /= math.sqrt(float(u @ u))
     J = len(terms.c)
     tau = tau0 * S
     t = float(terms.h(u)) - (J + 1) * tau
     while not pb.feasible(u, t):  # pragma: no cover - defensive
         t -= S
+    f, parts = None, None
     while True:
-        u, t = _newton_stage(pb, u, t, tau, sphere)
-        if tau <= tau_min * S:
+        predict = follow == "predict" and tau <= predict_below * S
+        final = tau <= tau_min * S
+        tol = STRICT_DECREMENT if (final or not predict) else LOOSE_DECREMENT * tau / max(1.0, tau)
+        u, t, f, parts, last = _newton_stage(pb, u, t, tau, sphere, tol=tol, f0=f, parts=parts)
+        if final:
             break
-        tau /= tau_factor
+        tau_new = tau / tau_factor
+        if predict and last is not None:
+            u, t, f, parts = _predict(pb, u, t, tau_new, tau, sphere, last)
+        else:
+            f, parts = None, None
+        tau = tau_new
     return u
 
 
@@ -177,9 +307,12 @@ def maximize_on_sphere(
     tau0: float = 1e-2,
     tau_min: float = 1e-13,
     tau_factor: float = 100.0,
+    follow: str = "strict",
 ) -> tuple[np.ndarray, float]:
-    """Local maximum of ``h(u) = min_i zeta_i(u)`` on the unit sphere near ``u0``: ``(u, h(u))``."""
-    u = _solve(terms, u0, True, False, tau0, tau_min, tau_factor)
+    """Local maximum of ``h(u) = min_i zeta_i(u)`` on the unit sphere near ``u0``: ``(u, h(u))``.
+
+    ``follow``: ``"strict"`` or ``"predict"`` (see the module docstring)."""
+    u = _solve(terms, u0, True, False, tau0, tau_min, tau_factor, follow)
     return u, float(terms.h(u))
 
 
@@ -190,6 +323,7 @@ def maximize_in_ball(
     tau0: float = 1e-2,
     tau_min: float = 1e-13,
     tau_factor: float = 100.0,
+    follow: str = "strict",
 ) -> tuple[np.ndarray, float]:
     """Global maximum of the concave ``h`` over the unit ball (convex): ``(u, h(u))``.
 
@@ -197,5 +331,5 @@ def maximize_in_ball(
     """
     w = terms.c.shape[1]
     u = np.zeros(w) if u0 is None else 0.5 * np.asarray(u0, dtype=float) / max(1.0, np.linalg.norm(u0))
-    u = _solve(terms, u, False, True, tau0, tau_min, tau_factor)
+    u = _solve(terms, u, False, True, tau0, tau_min, tau_factor, follow)
     return u, float(terms.h(u))

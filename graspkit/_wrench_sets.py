@@ -16,13 +16,14 @@ i.e. :math:`\zeta_i(u) = c_i^T u - \|B_i^T u\|` (hard, SFCe), :math:`c_i^Tu - \m
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from .contacts import ContactModel
 from .grasp import Grasp
 
-__all__ = ["WrenchTerms", "wrench_terms", "inner_polytope_points"]
+__all__ = ["WrenchTerms", "wrench_terms", "wrench_terms_and_blocks", "inner_polytope_points"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,11 +56,18 @@ class WrenchTerms:
     exact_polytope: bool
     scale: float
 
+    @cached_property
+    def _cb(self) -> np.ndarray:
+        """``[c_1 .. c_J | B_1 .. B_J]``, (w, 4J): one product gives every ``c_j^T u`` and ``B_j^T u``."""
+        J, w = self.c.shape
+        return np.concatenate([self.c.T, self.B.transpose(1, 0, 2).reshape(w, 3 * J)], axis=1)
+
     def term_margins(self, u: np.ndarray) -> np.ndarray:
         """``c_j^T u - ||B_j^T u||`` for every term: shape (..., J) for ``u`` of shape (..., w)."""
-        lin = u @ self.c.T
-        tang = np.einsum("...w,jwk->...jk", u, self.B)
-        return lin - np.linalg.norm(tang, axis=-1)
+        J = self.c.shape[0]
+        r = np.asarray(u, dtype=float) @ self._cb
+        tang = r[..., J:].reshape(r.shape[:-1] + (J, 3))
+        return r[..., :J] - np.sqrt((tang * tang).sum(axis=-1))
 
     def margins(self, u: np.ndarray) -> np.ndarray:
         """Per-contact margins :math:`\\zeta_i(u)`, shape (..., m)."""
@@ -83,10 +91,19 @@ class WrenchTerms:
 
 def wrench_terms(grasp: Grasp) -> WrenchTerms:
     """Margin terms of ``grasp`` (friction coefficients as stored: reduce by kappa first)."""
+    return wrench_terms_and_blocks(grasp)[0]
+
+
+def wrench_terms_and_blocks(grasp: Grasp) -> tuple[WrenchTerms, list[np.ndarray]]:
+    """:func:`wrench_terms` and the grasp-matrix blocks ``G_i`` (eqs. 3-5) it was built from, so that a
+    caller needing both (:func:`graspkit.closure.force_closure`: its rank test) computes them once;
+    ``np.hstack(blocks)`` is ``grasp.grasp_matrix()`` (the blocks do not depend on friction)."""
     cs, Bs, idx = [], [], []
     w = grasp.wrench_dim
+    blocks = []
     for i, con in enumerate(grasp.contacts):
         G = con.wrench_basis()
+        blocks.append(G)
         c = G[:, 0]
         B = np.zeros((w, 3))
         model = con.model
@@ -108,7 +125,7 @@ def wrench_terms(grasp: Grasp) -> WrenchTerms:
         idx.append(i)
     exact = all(c.model is ContactModel.FRICTIONLESS or c.dim == 2 for c in grasp.contacts)
     c_arr = np.array(cs)
-    return WrenchTerms(
+    terms = WrenchTerms(
         c=c_arr,
         B=np.array(Bs),
         contact=np.array(idx),
@@ -117,6 +134,7 @@ def wrench_terms(grasp: Grasp) -> WrenchTerms:
         exact_polytope=exact,
         scale=float(np.max(np.linalg.norm(c_arr, axis=1))),
     )
+    return terms, blocks
 
 
 def _sphere_points(n: int) -> np.ndarray:

@@ -59,13 +59,14 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ._barrier import maximize_in_ball, maximize_on_sphere
 from ._checks import check_positive
-from ._wrench_sets import WrenchTerms, inner_polytope_points, wrench_terms
+from ._wrench_sets import WrenchTerms, inner_polytope_points, wrench_terms_and_blocks
 from .errors import SpecError
 from .grasp import Grasp
 
 __all__ = ["ClosureResult", "force_closure"]
 
 JOGGLE_SLACK = 1e-9  # relative widening of the polytope bound when qhull joggled its input
+POLISH_TIE = 1e-13  # relative: polished maxima closer than this are equal (the first start's is kept)
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,6 +147,10 @@ def _hull(points: np.ndarray) -> tuple[ConvexHull | None, bool]:
     The points lie on low-dimensional discs, a nearly degenerate input on which qhull's exact merging
     can fail; the retry joggles the input ('QJ', a perturbation of about 1e-11 of the coordinate
     range), which always gives a simplicial hull.
+
+    (Extending the previous round's hull incrementally instead, scipy's ``add_points``, is about 40%
+    faster but not safe: its triangulation runs outside qhull's error handler, and on some of these
+    inputs qhull's topology error then exits the process.)
     """
     try:
         return ConvexHull(points), False
@@ -199,10 +204,13 @@ def _adapted_inner_polytope(terms: WrenchTerms, pts: np.ndarray, tol: float, rto
 
 
 def _polish(terms: WrenchTerms, starts: list[np.ndarray]) -> tuple[np.ndarray, float]:
+    """The best local maximum from ``starts``; a later start replaces an earlier one only when it is
+    higher by more than ``POLISH_TIE * scale`` (symmetric grasps have distinct maxima of equal value,
+    and which of them wins must not depend on rounding)."""
     best_u, best = None, -np.inf
     for u0 in starts:
-        u, val = maximize_on_sphere(terms, u0)
-        if val > best:
+        u, val = maximize_on_sphere(terms, u0, follow="predict")
+        if best_u is None or val > best + POLISH_TIE * terms.scale:
             best_u, best = u, val
     assert best_u is not None
     return best_u, best
@@ -269,13 +277,13 @@ def force_closure(
     kappa = check_positive(kappa, "kappa")
     if kappa < 1.0:
         raise SpecError(f"kappa: must be >= 1, got {kappa!r}")
-    terms = wrench_terms(grasp.reduced(kappa))
+    terms, blocks = wrench_terms_and_blocks(grasp.reduced(kappa))
     w = terms.c.shape[1]
     tol = marginal_tol * terms.scale
     rng = np.random.default_rng(seed)
     extra = list(_random_units(rng, random_starts, w)) if random_starts > 0 else []
 
-    G = grasp.grasp_matrix()
+    G = np.hstack(blocks)  # grasp.grasp_matrix(): the blocks do not depend on friction
     sv = np.linalg.svd(G, compute_uv=False)
     rank = int(np.sum(sv > 1e-12 * terms.scale * max(G.shape)))
 
