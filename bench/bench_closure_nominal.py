@@ -87,6 +87,8 @@ def main() -> None:
         if base:
             line += f"   baseline {base[name]['seconds'] * 1e3:7.2f} ms   ratio {new[name]['seconds'] / base[name]['seconds']:.3f}"
         print(line)
+    if not random_names:
+        return
     tot = sum(new[k]["seconds"] for k in random_names)
     line = f"{len(random_names)} random grasps: {tot * 1e3:.1f} ms in all"
     if base:

@@ -13,15 +13,24 @@ Two ways to follow the path (``follow``):
 
 * ``"strict"`` (the default): every stage is centred to a Newton decrement of ``1e-15 max(1, tau)``,
   each starting from the previous stage's centre.
-* ``"predict"``: a stage starts from the tangent predictor of the central path
-  :math:`z(\tau') \approx z(\tau) + (\tau' - \tau)\, dz/d\tau`, with
+* ``"predict"`` (what :func:`graspkit.closure.force_closure` polishes with): the first stages, while
+  ``tau > PREDICT_BELOW`` times the scale (1e-2 and 1e-4 at the default weights), exactly as
+  ``"strict"``: they decide which local maximum the path reaches (centring the first of them loosely
+  was seen to end at a lower one).  From then on a stage starts from the tangent predictor of the
+  central path :math:`z(\tau') \approx z(\tau) + (\tau' - \tau)\, dz/d\tau`, with
   :math:`dz/d\tau = H^{-1} e_t / \tau` (differentiating the centring condition
-  :math:`e_t + \tau\nabla\Phi = 0`; *H* the Riemannian Hessian of the barrier objective at the centre,
-  already factored by the last Newton iteration), halved until it stays inside the barrier's domain;
-  intermediate stages are centred loosely (decrement :math:`\le 10^{-3}\tau`), only the last one
-  strictly.  The standard predictor-corrector practice of path following: the last stage's centre, the
-  returned point, is the same as the strict path's (to rounding) whenever both reach the same local
-  maximum, in about a third of the Newton iterations.
+  :math:`e_t + \tau\nabla\Phi = 0`; *H* the Riemannian Hessian of the barrier objective at the
+  centre, already factored by the stage's last Newton iteration), halved until it stays inside the
+  barrier's domain; these stages are centred loosely (decrement :math:`\le 10^{-3}\tau`), only the
+  last one strictly.  The standard predictor-corrector practice of path following: the last stage's
+  centre, the returned point, is the strict path's to rounding (h to about 1e-14 of the scale, the
+  motion to about 1e-9 where the maximum is flat), in about two thirds of its Newton iterations.
+  Its Newton systems are solved by Cholesky factorisations where that gives the same step
+  (:func:`_factor`), about a third of the cost of the eigen decomposition.
+
+Every iteration is a few matrix products on the stacked terms (:class:`_Problem`) and a rank-2
+update for the tangent basis (:func:`_newton_system`), so the ``"strict"`` path is the original
+method step for step, to rounding.
 
 These are internal: :func:`graspkit.closure.force_closure` decides where to start them and how to
 certify the result.
@@ -32,6 +41,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from ._wrench_sets import WrenchTerms
 
@@ -62,6 +72,9 @@ class _Problem:
         soc = np.linalg.norm(terms.B, axis=(1, 2)) > 0
         self.soc = soc.astype(float)  # 1 for a cone term, 0 for a linear (frictionless) one
         self.lin = 1.0 - self.soc
+        self.soc2 = 2.0 * self.soc
+        self.ones = np.ones(J)
+        self.sum3 = np.kron(np.eye(J), np.ones((3, 1)))  # (3J, J): (y * y) @ sum3 = |y_j|^2
         self.g = np.concatenate([terms.c, -np.ones((J, 1))], axis=1)  # (J, n)
         # [c_1 .. c_J | B_1 .. B_J]: u @ CB = (c_j^T u)_j followed by the y_j = B_j^T u, row by row
         self.CB = np.concatenate([terms.c.T, terms.B.transpose(1, 0, 2).reshape(w, 3 * J)], axis=1)
@@ -81,7 +94,7 @@ class _Problem:
         r = u @ self.CB
         a = r[:J] - t
         y = r[J:]
-        s = a * (a * self.soc + self.lin) - (y * y).reshape(J, 3).sum(axis=1)
+        s = a * (a * self.soc + self.lin) - (y * y) @ self.sum3
         return a, y, s
 
     def evaluate(self, u: np.ndarray, t: float, tau: float):
@@ -111,8 +124,8 @@ class _Problem:
         n = self.n
         r = 1.0 / s
         By = (y @ self.BY).reshape(self.J, n)
-        dphi = self.g * ((2 * a * self.soc + self.lin) * r)[:, None] - By * (2 * r)[:, None]
-        grad = tau * dphi.sum(axis=0)
+        dphi = self.g * ((a * self.soc2 + self.lin) * r)[:, None] - By * (r + r)[:, None]
+        grad = tau * (self.ones @ dphi)
         grad[self.w] += 1.0
         hess = tau * ((r @ self.hess_s).reshape(n, n) - dphi.T @ dphi)
         if self.ball:
@@ -162,14 +175,20 @@ def _kept(n: int, k: int) -> tuple[np.ndarray, np.ndarray]:
 
 class _Step:
     """The Newton system of a stage's last iterate: the Householder reflection (``v``, ``beta``) and
-    the kept coordinates of the tangent basis (None in the ball), and the eigen decomposition of the
-    reduced Hessian with its shift; the predictor of the next stage reuses it."""
+    the kept coordinates of the tangent basis (None in the ball), and the factored negated reduced
+    Hessian (``solve``); the predictor of the next stage reuses it."""
 
-    __slots__ = ("v", "beta", "keep", "evals", "evecs", "shift")
+    __slots__ = ("v", "beta", "keep", "chol", "evals", "evecs", "shift")
 
-    def __init__(self, v, beta, keep, evals, evecs, shift):
+    def __init__(self, v, beta, keep, chol, evals, evecs, shift):
         self.v, self.beta, self.keep = v, beta, keep
-        self.evals, self.evecs, self.shift = evals, evecs, shift
+        self.chol, self.evals, self.evecs, self.shift = chol, evals, evecs, shift
+
+    def solve(self, g: np.ndarray) -> np.ndarray:
+        """``(-H + shift)^{-1} g``."""
+        if self.chol is not None:
+            return dpotrs(self.chol, g)[0]
+        return self.evecs @ ((g @ self.evecs) / (self.shift - self.evals))
 
     def ambient(self, d: np.ndarray) -> np.ndarray:
         """A reduced direction ``d`` in the coordinates z = (u, t): ``(Z d)`` with Z the tangent basis
@@ -179,6 +198,31 @@ class _Step:
         full = np.zeros(len(self.v))
         full[self.keep] = d
         return full - (self.beta * float(self.v @ full)) * self.v
+
+
+def _factor(H: np.ndarray, fast: bool):
+    """``(chol, evals, evecs, shift)`` of the Newton system ``(-H + shift) d = g``.
+
+    The shift is ``max(0, lambda_max(H) + 1e-12 max(1, |lambda|_max))`` (from the eigenvalues: a
+    regularisation where H is not safely negative definite).  ``fast``: when the Cholesky factorisation
+    of ``-H - delta I``, ``delta = 1e-12 max(1, ||H||_F)`` exists, every eigenvalue of ``-H`` exceeds
+    ``delta`` (which bounds the eigenvalue term of the shift), so the shift is 0 and ``-H``'s own
+    Cholesky factor solves the system, the same solution as the eigen decomposition's to rounding, at
+    a fraction of its cost; otherwise the eigen decomposition."""
+    if fast:
+        A = -H
+        delta = 1e-12 * max(1.0, math.sqrt(float(np.vdot(A, A))))
+        w = A.shape[0]
+        margin = A.copy()
+        margin.flat[:: w + 1] -= delta
+        if dpotrf(margin, 0, 0, 1)[1] == 0:
+            chol, info = dpotrf(A, 0, 0, 1)
+            if info == 0:
+                return chol, None, None, 0.0
+    evals, evecs = np.linalg.eigh(0.5 * (H + H.T))
+    top = float(evals[-1])
+    shift = max(0.0, top + 1e-12 * max(1.0, top, -float(evals[0])))
+    return None, evals, evecs, shift
 
 
 def _newton_system(pb: _Problem, u, t, tau, sphere, parts):
@@ -193,7 +237,7 @@ def _newton_system(pb: _Problem, u, t, tau, sphere, parts):
     if not sphere:
         return None, None, None, grad, hess
     w, n = pb.w, pb.n
-    k = int(np.argmax(np.abs(u)))
+    k = int(abs(u).argmax())
     v = np.zeros(n)
     v[:w] = u
     v[k] += math.copysign(1.0, float(u[k]))
@@ -208,15 +252,16 @@ def _newton_system(pb: _Problem, u, t, tau, sphere, parts):
     return v, beta, keep, g, H
 
 
-def _move(u, t, dz, step, sphere):
-    un = u + step * dz[:-1]
+def _move(u, t, du, dt, step, sphere):
+    un = u + step * du
     if sphere:
         un /= math.sqrt(float(un @ un))
-    return un, t + step * float(dz[-1])
+    return un, t + step * dt
 
 
-def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15, f0=None, parts=None):
-    """Newton iterations at fixed ``tau`` until the decrement is <= ``tol * max(1, tau)``.
+def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15, f0=None, parts=None, fast=False):
+    """Newton iterations at fixed ``tau`` until the decrement is <= ``tol * max(1, tau)`` (``fast``: the
+    Newton systems factored by :func:`_factor`'s Cholesky test).
 
     Returns ``(u, t, f, parts, step)``: the point, its objective and parts, and the Newton system of
     the last iterate (a :class:`_Step`, None when the stage stopped on a failed line search)."""
@@ -225,21 +270,19 @@ def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15, f0=No
         if parts is None:
             f0, parts = pb.evaluate(u, t, tau)
         v, beta, keep, g, H = _newton_system(pb, u, t, tau, sphere, parts)
-        evals, evecs = np.linalg.eigh(0.5 * (H + H.T))
-        top = float(evals[-1])
-        shift = max(0.0, top + 1e-12 * max(1.0, top, -float(evals[0])))
+        last = _Step(v, beta, keep, *_factor(H, fast))
         # Newton direction for maximisation: solve (-H + shift) d = g
-        d = evecs @ ((g @ evecs) / (shift - evals))
+        d = last.solve(g)
         decrement = float(g @ d)
-        last = _Step(v, beta, keep, evals, evecs, shift)
         if decrement <= tol * max(1.0, tau):
             break
         if f0 is None:
             f0 = pb.evaluate(u, t, tau)[0]
         dz = last.ambient(d)
+        du, dt = dz[:-1], float(dz[-1])
         step = 1.0
         while step > 1e-20:
-            un, tn = _move(u, t, dz, step, sphere)
+            un, tn = _move(u, t, du, dt, step, sphere)
             fn, pn = pb.evaluate(un, tn, tau)
             if fn is not None:
                 if fn >= f0 + 0.25 * step * decrement or (step < 1e-12 and fn >= f0):
@@ -254,12 +297,13 @@ def _newton_stage(pb: _Problem, u, t, tau, sphere, max_iter=60, tol=1e-15, f0=No
 def _predict(pb: _Problem, u, t, tau_new, tau, sphere, last: _Step):
     """The tangent predictor of the central path from the centre (u, t) at ``tau`` to ``tau_new``,
     halved until inside the domain: ``(u, t, objective at tau_new, parts)``, or the centre itself."""
-    e_t = last.evecs[-1]  # e_t in the eigenbasis (the last reduced coordinate is t)
-    d = (1.0 - tau_new / tau) * (last.evecs @ (e_t / (last.shift - last.evals)))
-    dz = last.ambient(d)
+    e_t = np.zeros(pb.n - 1 if sphere else pb.n)
+    e_t[-1] = 1.0  # the last reduced coordinate is t
+    dz = last.ambient((1.0 - tau_new / tau) * last.solve(e_t))
+    du, dt = dz[:-1], float(dz[-1])
     step = 1.0
     while step > 1e-3:
-        un, tn = _move(u, t, dz, step, sphere)
+        un, tn = _move(u, t, du, dt, step, sphere)
         fn, pn = pb.evaluate(un, tn, tau_new)
         if fn is not None:
             return un, tn, fn, pn
@@ -288,11 +332,11 @@ def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: f
         predict = follow == "predict" and tau <= predict_below * S
         final = tau <= tau_min * S
         tol = STRICT_DECREMENT if (final or not predict) else LOOSE_DECREMENT * tau / max(1.0, tau)
-        u, t, f, parts, last = _newton_stage(pb, u, t, tau, sphere, tol=tol, f0=f, parts=parts)
+        u, t, f, parts, last = _newton_stage(pb, u, t, tau, sphere, tol=tol, f0=f, parts=parts, fast=follow == "predict")
         if final:
             break
         tau_new = tau / tau_factor
-        if predict and last is not None:
+        if follow == "predict" and tau_new <= predict_below * S and last is not None:
             u, t, f, parts = _predict(pb, u, t, tau_new, tau, sphere, last)
         else:
             f, parts = None, None

@@ -24,9 +24,10 @@ Method
    bound :math:`\zeta^* \le -\min_f b_f` and the candidate directions where the global maximum can lie.
 2. *Polish.*  From the facet normals whose exact value can still beat the best one found (and from
    ``random_starts`` seeded random directions), a log-barrier Newton method on the sphere
-   (:mod:`graspkit._barrier`) converges to the local maximum; the best is ``zeta_star`` (a value it
-   attains, so a certified lower bound).  When every :math:`W_i` is a polytope the facets are exact
-   and no polishing is needed.
+   (:mod:`graspkit._barrier`, following its path with a predictor, ``follow="predict"``) converges to
+   the local maximum; the best is ``zeta_star`` (a value it attains, so a certified lower bound;
+   maxima within ``POLISH_TIE`` of the scale count as equal and the first start's is kept).  When
+   every :math:`W_i` is a polytope the facets are exact and no polishing is needed.
 3. *Outside.*  When the origin is not inside :math:`K_{in}`, the convex problem
    :math:`\max_{\|u\|\le 1} \min_i\zeta_i` gives :math:`\zeta^*` exactly whenever it is > 0.
 
@@ -148,12 +149,17 @@ def _hull(points: np.ndarray) -> tuple[ConvexHull | None, bool]:
     can fail; the retry joggles the input ('QJ', a perturbation of about 1e-11 of the coordinate
     range), which always gives a simplicial hull.
 
+    The first attempt runs scipy's default options (``Qx`` from 5-D on, ``Qt``) plus ``Q5``: qhull
+    then skips correcting its outer planes at the end, which only its own checks and the coplanar
+    points use; the facet equations are the same bit for bit (checked on 1126 hulls of this module's
+    refinement rounds, 51 of them failing alike) and it saves about 6% of the hull's time.
+
     (Extending the previous round's hull incrementally instead, scipy's ``add_points``, is about 40%
     faster but not safe: its triangulation runs outside qhull's error handler, and on some of these
     inputs qhull's topology error then exits the process.)
     """
     try:
-        return ConvexHull(points), False
+        return ConvexHull(points, qhull_options=("Qx Q5" if points.shape[1] >= 5 else "Q5")), False
     except (QhullError, ValueError):
         pass
     try:

@@ -121,6 +121,68 @@ def test_tied_maxima_keep_the_first_start():
     assert np.array_equal(force_closure(pipe_grasp(), random_starts=0).motion, ends[0][0])  # the first facet's
 
 
+def test_hull_options_give_scipys_default_facets():
+    # closure._hull adds qhull's Q5 (no correction of outer planes) to scipy's defaults: the facet
+    # equations must be those of a default ConvexHull, bit for bit, on the refinement rounds' inputs
+    inputs = []
+    orig = closure._hull
+
+    def record(points):
+        inputs.append(np.array(points))
+        return orig(points)
+
+    closure._hull = record
+    try:
+        for _, g, kappa in grasps():
+            force_closure(g, kappa, random_starts=0)
+    finally:
+        closure._hull = orig
+    compared = 0
+    for p in inputs:
+        try:
+            ref = closure.ConvexHull(p)
+        except closure.QhullError:
+            continue
+        got, joggled = orig(p)
+        assert not joggled and np.array_equal(got.equations, ref.equations)
+        compared += 1
+    assert compared >= 40 and any(p.shape[1] == 3 for p in inputs)
+
+
+def test_cholesky_step_is_the_eigen_step(monkeypatch):
+    # _barrier._factor's fast path (Cholesky where the shift is provably 0) against the eigen
+    # decomposition with its shift, on the Newton systems met while polishing
+    systems = []
+    orig = _barrier._factor
+
+    def record(H, fast):
+        systems.append(np.array(H))
+        return orig(H, fast)
+
+    monkeypatch.setattr(_barrier, "_factor", record)
+    for label, grasp, kappa in grasps()[:12]:
+        terms, starts = polish_starts(grasp, kappa, 1, 1)
+        for u0 in starts:
+            _barrier.maximize_on_sphere(terms, u0, follow="predict")
+    rng = np.random.default_rng(11)
+    fast = 0
+    for H in systems:
+        g = rng.standard_normal(len(H))
+        step = _barrier._Step(None, None, None, *orig(H, True))
+        ref = _barrier._Step(None, None, None, *orig(H, False))
+        d, d_ref = step.solve(g), ref.solve(g)
+        A = -0.5 * (H + H.T) + ref.shift * np.eye(len(H))
+        # both solve the same system to rounding (backward error), so agree to rounding times its condition
+        for x in (d, d_ref):
+            assert np.linalg.norm(A @ x - g) <= 1e-12 * (np.linalg.norm(A, 2) * np.linalg.norm(x) + np.linalg.norm(g))
+        cond = np.abs(ref.evals - ref.shift).max() / np.abs(ref.evals - ref.shift).min()
+        assert np.linalg.norm(d - d_ref) <= 1e-13 * max(cond, 1e3) * np.linalg.norm(d_ref)
+        fast += step.chol is not None
+        if step.chol is not None:
+            assert ref.shift == 0.0  # the eigen decomposition needs no shift there either
+    assert len(systems) >= 500 and fast >= 0.8 * len(systems)
+
+
 def test_bracket_contains_zeta_star():
     for k, (label, grasp, kappa) in enumerate(grasps()):
         res = force_closure(grasp, kappa, random_starts=0)
