@@ -29,7 +29,10 @@ Method
    maxima within ``POLISH_TIE`` of the scale count as equal and the first start's is kept).  When
    every :math:`W_i` is a polytope the facets are exact and no polishing is needed.
 3. *Outside.*  When the origin is not inside :math:`K_{in}`, the convex problem
-   :math:`\max_{\|u\|\le 1} \min_i\zeta_i` gives :math:`\zeta^*` exactly whenever it is > 0.
+   :math:`\max_{\|u\|\le 1} \min_i\zeta_i` gives :math:`\zeta^*` exactly whenever it is > 0.  It is
+   asked first, before any polytope, when one of ``PROBE_DIRECTIONS`` fixed unit motions already has
+   :math:`\min_i\zeta_i` above the tolerance (then zeta* is too and the polytope could not decide
+   "inside"): the same result, without the hulls.
 
 The result carries the bracket ``[lo, hi]`` that contains :math:`\zeta^*`.  A grasp whose bracket meets
 ``[-tol, tol]`` (``tol = marginal_tol * scale``, ``scale = max_i ||c_i||``) is reported ``marginal``: the
@@ -68,6 +71,7 @@ __all__ = ["ClosureResult", "force_closure"]
 
 JOGGLE_SLACK = 1e-9  # relative widening of the polytope bound when qhull joggled its input
 POLISH_TIE = 1e-13  # relative: polished maxima closer than this are equal (the first start's is kept)
+PROBE_DIRECTIONS = 256  # fixed motions tried for h > tol before the inner polytope (see force_closure)
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,6 +139,18 @@ def _distinct_directions(vectors: np.ndarray, order: np.ndarray, limit: int, min
             if len(chosen) >= limit:
                 break
     return chosen
+
+
+_PROBES: dict[int, np.ndarray] = {}
+
+
+def _probe_directions(w: int) -> np.ndarray:
+    """``PROBE_DIRECTIONS`` fixed unit motions of dimension ``w`` (seeded, the same on every call):
+    where the maximum of h over them exceeds the tolerance, zeta* does too (cached)."""
+    hit = _PROBES.get(w)
+    if hit is None:
+        hit = _PROBES[w] = _random_units(np.random.default_rng(20051), PROBE_DIRECTIONS, w)
+    return hit
 
 
 def _random_units(rng: np.random.Generator, n: int, w: int) -> np.ndarray:
@@ -326,9 +342,17 @@ def force_closure(
         u = np.linalg.svd(G)[0][:, -1]  # G^T u = 0: every contact sees zero movement
         return result(u, float(terms.h(u)), max(0.0, float(terms.h(u))), "rank", certified_open=True)
 
+    # zeta* >= h(u) for every unit u: a probe direction with h(u) > tol shows the origin outside K by
+    # more than tol, where the inner polytope cannot report "inside" (its offsets are then < 0) and the
+    # convex relaxation decides alone; asking it first skips the polytope (the same result)
+    tried_outside = False
+    if float(terms.h(_probe_directions(w)).max()) > tol:
+        res, tried_outside = outside(), True
+        if res is not None:
+            return res
     pts = inner_polytope_points(terms, circle_points, sphere_points)
     hull, joggled, normals, offsets, inner, status = _adapted_inner_polytope(terms, pts, tol, bracket_rtol, max_refinements)
-    if status != "inside":
+    if status != "inside" and not tried_outside:  # (tried: it found nothing, and would again)
         res = outside()
         if res is not None:
             return res

@@ -8,6 +8,10 @@ Three shortcuts make ``force_closure`` faster without changing what it computes:
   reference) ends: the same local maximum, h to 1e-12 of the grasp's scale, the motion to 1e-8;
 * among starts whose maxima tie (to ``closure.POLISH_TIE`` of the scale: the mirror maxima of a
   symmetric grasp) the first is kept, so that rounding does not pick the reported motion;
+* a grasp with a fixed probe motion of h > tol (the origin outside K) goes to the convex relaxation
+  before any hull: the result of the hull path, bit for bit;
+* qhull runs with ``Q5`` added to scipy's defaults: the same facets bit for bit;
+* Newton systems are solved by Cholesky where the eigen decomposition's shift is provably 0;
 * the rank test reuses the grasp-matrix blocks of the margin terms, and h(u) is one matrix product:
   equal to ``grasp.grasp_matrix()`` bit for bit and to the per-term formula to rounding.
 
@@ -181,6 +185,37 @@ def test_cholesky_step_is_the_eigen_step(monkeypatch):
         if step.chol is not None:
             assert ref.shift == 0.0  # the eigen decomposition needs no shift there either
     assert len(systems) >= 500 and fast >= 0.8 * len(systems)
+
+
+def test_outside_probe_gives_the_answer_without_it(monkeypatch):
+    # force_closure asks the convex relaxation first when a fixed probe motion has h > tol: the result
+    # must be the one the inner polytope path gives (bit for bit), and the probe must fire on some
+    fired = []
+    probe = closure._probe_directions
+
+    def spy(w):
+        fired.append(w)
+        return probe(w)
+
+    monkeypatch.setattr(closure, "_probe_directions", spy)
+    rng = np.random.default_rng(31)
+    cases = list(grasps()) + [(f"free{k}", random_grasp(rng, kind="free"), 1.0) for k in range(20)]
+    fast, hulls = [], []
+    orig_hull = closure._adapted_inner_polytope
+    for _, g, kappa in cases:
+        calls = []
+        monkeypatch.setattr(closure, "_adapted_inner_polytope", lambda *a, **k: calls.append(1) or orig_hull(*a, **k))
+        fast.append(force_closure(g, kappa, random_starts=0))
+        hulls.append(len(calls))
+    never = lambda w: np.zeros((1, w))  # noqa: E731  (h(0) = 0: never above the tolerance)
+    monkeypatch.setattr(closure, "_probe_directions", never)
+    monkeypatch.setattr(closure, "_adapted_inner_polytope", orig_hull)
+    skipped = 0
+    for (label, g, kappa), a, n_hulls in zip(cases, fast, hulls):
+        b = force_closure(g, kappa, random_starts=0)
+        assert a.to_dict() == b.to_dict(), label
+        skipped += a.method == "convex" and n_hulls == 0
+    assert fired and skipped >= 3
 
 
 def test_bracket_contains_zeta_star():
