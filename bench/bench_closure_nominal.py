@@ -7,12 +7,13 @@ spatial grasps of mixed models (graspkit.testing.seeded_planar_face_grasp 0..N-1
 
 CPU time (time.process_time), best of ``--repeat`` passes, one BLAS thread.  With ``--baseline PATH``
 the same cases are timed with the graspkit found at PATH (another checkout, e.g. the code before a
-change) in a subprocess started by this command, and the ratios new / baseline are printed with the
+change) in a subprocess started by this command, ``--rounds`` times alternating with this checkout
+(best per case over the rounds: the cores are shared), and the ratios new / baseline are printed with the
 largest differences of zeta*, relative to the grasp's scale, and of the motion (the answers must not
 move: the verdicts equal, zeta* to about 1e-12 relative, the motions to about 1e-8).
 
 Run:  OMP_NUM_THREADS=1 /tmp/venv/bin/python bench/bench_closure_nominal.py [--grasps 50] [--repeat 5]
-      [--baseline /tmp/base_s7]
+      [--rounds 3] [--baseline /tmp/base_s7]
 """
 
 from __future__ import annotations
@@ -61,10 +62,21 @@ def measure(n_random: int, repeat: int) -> dict:
     return out
 
 
+def best_of(old: dict | None, run: dict) -> dict:
+    """Per case the faster of two measurements (answers are deterministic: kept from the first)."""
+    if old is None:
+        return run
+    for name, rec in old.items():
+        rec["seconds"] = min(rec["seconds"], run[name]["seconds"])
+    return old
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--grasps", type=int, default=50, help="number of seeded random grasps")
-    ap.add_argument("--repeat", type=int, default=5, help="passes per case (best taken)")
+    ap.add_argument("--repeat", type=int, default=5, help="passes per case and round (best taken)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds alternating this checkout and the baseline (best over rounds: load is shared)")
     ap.add_argument("--baseline", help="a checkout whose graspkit is timed for comparison, in a subprocess")
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)  # the baseline subprocess
     args = ap.parse_args()
@@ -73,13 +85,14 @@ def main() -> None:
         return
     import graspkit
 
-    new = measure(args.grasps, args.repeat)
-    base = None
-    if args.baseline:
-        env = dict(os.environ, PYTHONPATH=str(Path(args.baseline).resolve()), OMP_NUM_THREADS="1")
-        run = subprocess.run([sys.executable, __file__, "--json", "--grasps", str(args.grasps), "--repeat",
-                              str(args.repeat)], env=env, capture_output=True, text=True, check=True)
-        base = json.loads(run.stdout)
+    new = base = None
+    for _ in range(args.rounds if args.baseline else 1):
+        new = best_of(new, measure(args.grasps, args.repeat))
+        if args.baseline:
+            env = dict(os.environ, PYTHONPATH=str(Path(args.baseline).resolve()), OMP_NUM_THREADS="1")
+            run = subprocess.run([sys.executable, __file__, "--json", "--grasps", str(args.grasps), "--repeat",
+                                  str(args.repeat)], env=env, capture_output=True, text=True, check=True)
+            base = best_of(base, json.loads(run.stdout))
     print(f"graspkit: {Path(graspkit.__file__).parent}" + (f"   baseline: {args.baseline}" if base else ""))
     random_names = [k for k in new if k.startswith("grasp ")]
     for name in ("wedge", "pipe"):
