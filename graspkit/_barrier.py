@@ -312,11 +312,12 @@ def _predict(pb: _Problem, u, t, tau_new, tau, sphere, last: _Step):
 
 
 def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: float, tau_min: float, tau_factor: float,
-           follow: str = "strict", predict_below: float | None = None):
+           follow: str = "strict", predict_below: float | None = None, cholesky: bool | None = None):
     if follow not in ("strict", "predict"):
         raise ValueError(f"follow: must be 'strict' or 'predict', got {follow!r}")
     if predict_below is None:
         predict_below = PREDICT_BELOW
+    fast = follow == "predict" if cholesky is None else bool(cholesky)
     pb = _Problem(terms, ball)
     S = terms.scale
     u = np.asarray(u0, dtype=float).copy()
@@ -332,7 +333,7 @@ def _solve(terms: WrenchTerms, u0: np.ndarray, sphere: bool, ball: bool, tau0: f
         predict = follow == "predict" and tau <= predict_below * S
         final = tau <= tau_min * S
         tol = STRICT_DECREMENT if (final or not predict) else LOOSE_DECREMENT * tau / max(1.0, tau)
-        u, t, f, parts, last = _newton_stage(pb, u, t, tau, sphere, tol=tol, f0=f, parts=parts, fast=follow == "predict")
+        u, t, f, parts, last = _newton_stage(pb, u, t, tau, sphere, tol=tol, f0=f, parts=parts, fast=fast)
         if final:
             break
         tau_new = tau / tau_factor
@@ -368,12 +369,15 @@ def maximize_in_ball(
     tau_min: float = 1e-13,
     tau_factor: float = 100.0,
     follow: str = "strict",
+    cholesky: bool | None = None,
 ) -> tuple[np.ndarray, float]:
     """Global maximum of the concave ``h`` over the unit ball (convex): ``(u, h(u))``.
 
     The maximum is >= 0 (at u = 0); when it is > 0 it is attained on the sphere and equals zeta*.
+    ``follow`` as for :func:`maximize_on_sphere`; ``cholesky`` (default: with ``"predict"``) solves the
+    Newton systems by :func:`_factor`'s Cholesky test (the same steps to rounding).
     """
     w = terms.c.shape[1]
     u = np.zeros(w) if u0 is None else 0.5 * np.asarray(u0, dtype=float) / max(1.0, np.linalg.norm(u0))
-    u = _solve(terms, u, False, True, tau0, tau_min, tau_factor, follow)
+    u = _solve(terms, u, False, True, tau0, tau_min, tau_factor, follow, cholesky=cholesky)
     return u, float(terms.h(u))

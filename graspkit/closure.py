@@ -328,7 +328,7 @@ def force_closure(
 
     # A convex relaxation decides every grasp whose zeta* is positive (origin outside K).
     def outside() -> ClosureResult | None:
-        u, val = maximize_in_ball(terms)
+        u, val = maximize_in_ball(terms, cholesky=True)
         nu = float(np.linalg.norm(u))
         if val > tol and nu > 0:
             u = u / nu
