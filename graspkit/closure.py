@@ -24,11 +24,15 @@ Method
    bound :math:`\zeta^* \le -\min_f b_f` and the candidate directions where the global maximum can lie.
 2. *Polish.*  From the facet normals whose exact value can still beat the best one found (and from
    ``random_starts`` seeded random directions), a log-barrier Newton method on the sphere
-   (:mod:`graspkit._barrier`) converges to the local maximum; the best is ``zeta_star`` (a value it
-   attains, so a certified lower bound).  When every :math:`W_i` is a polytope the facets are exact
-   and no polishing is needed.
+   (:mod:`graspkit._barrier`, following its path with a predictor, ``follow="predict"``) converges to
+   the local maximum; the best is ``zeta_star`` (a value it attains, so a certified lower bound;
+   maxima within ``POLISH_TIE`` of the scale count as equal and the first start's is kept).  When
+   every :math:`W_i` is a polytope the facets are exact and no polishing is needed.
 3. *Outside.*  When the origin is not inside :math:`K_{in}`, the convex problem
-   :math:`\max_{\|u\|\le 1} \min_i\zeta_i` gives :math:`\zeta^*` exactly whenever it is > 0.
+   :math:`\max_{\|u\|\le 1} \min_i\zeta_i` gives :math:`\zeta^*` exactly whenever it is > 0.  It is
+   asked first, before any polytope, when one of ``PROBE_DIRECTIONS`` fixed unit motions already has
+   :math:`\min_i\zeta_i` above the tolerance (then zeta* is too and the polytope could not decide
+   "inside"): the same result, without the hulls.
 
 The result carries the bracket ``[lo, hi]`` that contains :math:`\zeta^*`.  A grasp whose bracket meets
 ``[-tol, tol]`` (``tol = marginal_tol * scale``, ``scale = max_i ||c_i||``) is reported ``marginal``: the
@@ -59,13 +63,15 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ._barrier import maximize_in_ball, maximize_on_sphere
 from ._checks import check_positive
-from ._wrench_sets import WrenchTerms, inner_polytope_points, wrench_terms
+from ._wrench_sets import WrenchTerms, inner_polytope_points, wrench_terms_and_blocks
 from .errors import SpecError
 from .grasp import Grasp
 
 __all__ = ["ClosureResult", "force_closure"]
 
 JOGGLE_SLACK = 1e-9  # relative widening of the polytope bound when qhull joggled its input
+POLISH_TIE = 1e-13  # relative: polished maxima closer than this are equal (the first start's is kept)
+PROBE_DIRECTIONS = 256  # fixed motions tried for h > tol before the inner polytope (see force_closure)
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,6 +141,18 @@ def _distinct_directions(vectors: np.ndarray, order: np.ndarray, limit: int, min
     return chosen
 
 
+_PROBES: dict[int, np.ndarray] = {}
+
+
+def _probe_directions(w: int) -> np.ndarray:
+    """``PROBE_DIRECTIONS`` fixed unit motions of dimension ``w`` (seeded, the same on every call):
+    where the maximum of h over them exceeds the tolerance, zeta* does too (cached)."""
+    hit = _PROBES.get(w)
+    if hit is None:
+        hit = _PROBES[w] = _random_units(np.random.default_rng(20051), PROBE_DIRECTIONS, w)
+    return hit
+
+
 def _random_units(rng: np.random.Generator, n: int, w: int) -> np.ndarray:
     x = rng.normal(size=(n, w))
     return x / np.linalg.norm(x, axis=1, keepdims=True)
@@ -146,9 +164,18 @@ def _hull(points: np.ndarray) -> tuple[ConvexHull | None, bool]:
     The points lie on low-dimensional discs, a nearly degenerate input on which qhull's exact merging
     can fail; the retry joggles the input ('QJ', a perturbation of about 1e-11 of the coordinate
     range), which always gives a simplicial hull.
+
+    The first attempt runs scipy's default options (``Qx`` from 5-D on, ``Qt``) plus ``Q5``: qhull
+    then skips correcting its outer planes at the end, which only its own checks and the coplanar
+    points use; the facet equations are the same bit for bit (checked on 1126 hulls of this module's
+    refinement rounds, 51 of them failing alike) and it saves about 6% of the hull's time.
+
+    (Extending the previous round's hull incrementally instead, scipy's ``add_points``, is about 40%
+    faster but not safe: its triangulation runs outside qhull's error handler, and on some of these
+    inputs qhull's topology error then exits the process.)
     """
     try:
-        return ConvexHull(points), False
+        return ConvexHull(points, qhull_options=("Qx Q5" if points.shape[1] >= 5 else "Q5")), False
     except (QhullError, ValueError):
         pass
     try:
@@ -199,10 +226,13 @@ def _adapted_inner_polytope(terms: WrenchTerms, pts: np.ndarray, tol: float, rto
 
 
 def _polish(terms: WrenchTerms, starts: list[np.ndarray]) -> tuple[np.ndarray, float]:
+    """The best local maximum from ``starts``; a later start replaces an earlier one only when it is
+    higher by more than ``POLISH_TIE * scale`` (symmetric grasps have distinct maxima of equal value,
+    and which of them wins must not depend on rounding)."""
     best_u, best = None, -np.inf
     for u0 in starts:
-        u, val = maximize_on_sphere(terms, u0)
-        if val > best:
+        u, val = maximize_on_sphere(terms, u0, follow="predict")
+        if best_u is None or val > best + POLISH_TIE * terms.scale:
             best_u, best = u, val
     assert best_u is not None
     return best_u, best
@@ -269,13 +299,13 @@ def force_closure(
     kappa = check_positive(kappa, "kappa")
     if kappa < 1.0:
         raise SpecError(f"kappa: must be >= 1, got {kappa!r}")
-    terms = wrench_terms(grasp.reduced(kappa))
+    terms, blocks = wrench_terms_and_blocks(grasp.reduced(kappa))
     w = terms.c.shape[1]
     tol = marginal_tol * terms.scale
     rng = np.random.default_rng(seed)
     extra = list(_random_units(rng, random_starts, w)) if random_starts > 0 else []
 
-    G = grasp.grasp_matrix()
+    G = np.hstack(blocks)  # grasp.grasp_matrix(): the blocks do not depend on friction
     sv = np.linalg.svd(G, compute_uv=False)
     rank = int(np.sum(sv > 1e-12 * terms.scale * max(G.shape)))
 
@@ -298,7 +328,7 @@ def force_closure(
 
     # A convex relaxation decides every grasp whose zeta* is positive (origin outside K).
     def outside() -> ClosureResult | None:
-        u, val = maximize_in_ball(terms)
+        u, val = maximize_in_ball(terms, cholesky=True)
         nu = float(np.linalg.norm(u))
         if val > tol and nu > 0:
             u = u / nu
@@ -312,9 +342,17 @@ def force_closure(
         u = np.linalg.svd(G)[0][:, -1]  # G^T u = 0: every contact sees zero movement
         return result(u, float(terms.h(u)), max(0.0, float(terms.h(u))), "rank", certified_open=True)
 
+    # zeta* >= h(u) for every unit u: a probe direction with h(u) > tol shows the origin outside K by
+    # more than tol, where the inner polytope cannot report "inside" (its offsets are then < 0) and the
+    # convex relaxation decides alone; asking it first skips the polytope (the same result)
+    tried_outside = False
+    if float(terms.h(_probe_directions(w)).max()) > tol:
+        res, tried_outside = outside(), True
+        if res is not None:
+            return res
     pts = inner_polytope_points(terms, circle_points, sphere_points)
     hull, joggled, normals, offsets, inner, status = _adapted_inner_polytope(terms, pts, tol, bracket_rtol, max_refinements)
-    if status != "inside":
+    if status != "inside" and not tried_outside:  # (tried: it found nothing, and would again)
         res = outside()
         if res is not None:
             return res
