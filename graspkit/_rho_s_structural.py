@@ -427,29 +427,47 @@ def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
     return alpha
 
 
+_POW2 = np.ldexp(1.0, -np.arange(64))  # the trial step lengths 2^-j
+
+
 def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, chunk: int = 4,
-                      halvings: int = 60) -> np.ndarray:
+                      halvings: int = 60, f0: np.ndarray | None = None, subset: float = 0.0) -> np.ndarray:
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
     evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
-    (K, N).  The first call evaluates ``0`` and the ``first`` longest steps, the next ones ``chunk``
-    shorter steps each, until every problem in ``todo`` has its step: the same steps as one trial per
-    call, in fewer (numpy-overhead bound) calls."""
+    (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
+    steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
+    same steps as one trial per call, in fewer (numpy-overhead bound) calls.
+
+    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (``al`` (K, len(idx)));
+    a later call does so when at most ``subset`` times the problems still search (each problem's value
+    depends on its own data only, so the steps are the same)."""
     N = len(dec)
     alpha = np.ones(N)
     todo = todo.copy()
-    f0 = None
     j = 0
-    while j < halvings and todo.any():
-        k = min(first if f0 is None else chunk, halvings - j)
-        al = np.ldexp(1.0, -np.arange(j, j + k))
-        A = np.broadcast_to(al[:, None], (k, N))
+    while j < halvings:
+        left = np.flatnonzero(todo)
+        if left.size == 0:
+            break
+        k = min(first if j == 0 else chunk, halvings - j)
+        al = _POW2[j:j + k]
+        if j > 0 and left.size <= subset * N:
+            ft = fun(np.repeat(al[:, None], left.size, axis=1), left)
+            good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
+            hit = good.any(0)
+            alpha[left[hit]] = al[good.argmax(0)[hit]]
+            todo[left[hit]] = False
+            j += k
+            continue
         if f0 is None:
-            ft = fun(np.vstack([np.zeros((1, N)), A]))
+            A = np.zeros((k + 1, N))
+            A[1:] = al[:, None]
+            ft = fun(A)
             f0, ft = ft[0], ft[1:]
         else:
-            ft = fun(A)
-        good = np.isfinite(ft) & (ft <= f0 - 0.25 * A * dec + 1e-13 * np.abs(f0)) & todo
+            ft = fun(np.repeat(al[:, None], N, axis=1))
+        good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
         todo &= ~hit
@@ -915,21 +933,32 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         e1 = -2 * (e * de).sum(1)
         e2 = -(de * de).sum(1)
 
-        def barrier(al):  # al (K, N): K trial lengths at once
+        line = (s, c1, c2, a, da, sb, b1, b2, se, e1, e2, targ, dtg, th, dth, tau, F.sigma, F.lin)
+
+        def barrier(al, idx=None):  # al (K, N): K trial lengths at once (of the problems idx, default all)
+            s_, c1_, c2_, a_, da_, sb_, b1_, b2_, se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_, lin_ = (
+                line if idx is None else [q[idx] for q in line])
             A = al[..., None]
-            sc = s + A * (c1 + A * c2)
-            aa = a + A * da
-            sbb = sb + A * (b1 + A * b2)
-            see = se + al * (e1 + al * e2)
+            sc = s_ + A * (c1_ + A * c2_)
+            aa = a_ + A * da_
+            sbb = sb_ + A * (b1_ + A * b2_)
+            see = se_ + al * (e1_ + al * e2_)
             with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
                 f = -np.log(sc).sum(-1) - np.log(sbb).sum(-1)
                 f -= np.log(see)
                 if spin is not None:
-                    f -= np.where(spin, np.log(aa - F.lin) + np.log(aa + F.lin), 0.0).sum(-1)
-            ok = (f < np.inf) & (aa > 0).all(-1) & (targ + al * dtg > 0)
-            return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
+                    f -= np.where(spin, np.log(aa - lin_) + np.log(aa + lin_), 0.0).sum(-1)
+            ok = (f < np.inf) & (aa > 0).all(-1) & (tg_ + al * dtg_ > 0)
+            return np.where(ok, f + sig_ * (th_ + al * dth_) / tau_, np.inf)
 
-        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active)
+        # barrier(0) from the current arguments (the same values: each trial argument at 0 is exact)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
+            f0 -= np.log(se)
+            if spin is not None:
+                f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
+        f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
@@ -1153,6 +1182,22 @@ def _solve_where(D: StructuralData, P: np.ndarray, todo: np.ndarray, cap: float,
 
 
 def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
+    """Indices of the finite ``v`` at unit points ``P`` (N, 3) that are at most ``v`` at each of their ``k``
+    nearest points (the largest ``P_i . P_j``).  Only the rows of finite points are formed, and the
+    ``k + 1`` largest of a row (the point itself among them: it does not change the minimum) are found by
+    a partition instead of a full sort: the same sets as :func:`_neighbour_minima_sorted` except at exact
+    ties of the ``k``-th and ``k+1``-th distances (tests/test_structural_search_speed.py)."""
+    fin = np.flatnonzero(np.isfinite(v))
+    if fin.size == 0:
+        return fin
+    k1 = min(k + 1, len(P))
+    nb = np.argpartition(-(P[fin] @ P.T), k1 - 1, axis=1)[:, :k1]
+    vv = np.where(np.isfinite(v), v, np.inf)
+    return fin[v[fin] <= vv[nb].min(axis=1)]
+
+
+def _neighbour_minima_sorted(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
+    """The reference form of :func:`_neighbour_minima` (a full argsort of every row)."""
     fin = np.isfinite(v)
     C = P @ P.T
     nb = np.argsort(-C, axis=1)[:, 1 : k + 1]
