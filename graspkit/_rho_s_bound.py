@@ -205,15 +205,24 @@ class _Cones:
 def _cone_terms(s: np.ndarray, ds: np.ndarray | None, cones: _Cones):
     r"""Barrier pieces at ``s`` (N, M): gradient (N, M), diagonal Hessian weights (N, M), low-rank vectors
     of the Hessian in s-space (list of (rows, vectors)), the value, feasibility, and -- given ``ds`` -- the
-    dual point :math:`-\nabla\phi - \nabla^2\phi\,ds` (N, M) with its cone membership."""
+    dual point :math:`-\nabla\phi - \nabla^2\phi\,ds` (N, M) with its cone membership (the last two from
+    :func:`_cone_duals` on the pieces of :func:`_cone_primal`)."""
+    grad, wdiag, lowrank, val, ok, pieces = _cone_primal(s, cones)
+    if ds is None:
+        return grad, wdiag, lowrank, val, ok, None, np.ones(len(s), dtype=bool)
+    return (grad, wdiag, lowrank, val, ok) + _cone_duals(ds, cones, pieces)
+
+
+def _cone_primal(s: np.ndarray, cones: _Cones):
+    """The first five outputs of :func:`_cone_terms` and the pieces its dual point is made of (per cone
+    group its gradient blocks, diagonal weights and low-rank vectors; the safe linear rows)."""
     N, M = s.shape
     grad = np.zeros((N, M))
     wdiag = np.zeros((N, M))
     lowrank = []
+    pieces = []
     val = np.zeros(N)
     ok = np.ones(N, dtype=bool)
-    lam = np.zeros((N, M)) if ds is not None else None
-    lam_ok = np.ones(N, dtype=bool)
     for start, k, d in cones.soc:
         blk = s[:, start:start + k * d].reshape(N, k, d)
         h, tl = blk[..., 0], blk[..., 1:]
@@ -230,18 +239,12 @@ def _cone_terms(s: np.ndarray, ds: np.ndarray | None, cones: _Cones):
         w[..., 0] = -2.0 / qs
         w[..., 1:] = (2.0 / qs)[..., None]
         wdiag[:, start:start + k * d] = w.reshape(N, -1)
-        lowrank.append((start, k, d, 2.0 * Js / qs[..., None]))  # H = diag(w) + sum_k u_k u_k^T, u = 2 J s / q
+        u = 2.0 * Js / qs[..., None]
+        lowrank.append((start, k, d, u))  # H = diag(w) + sum_k u_k u_k^T, u = 2 J s / q
+        pieces.append((g, w, u))
         val -= np.log(qs).sum(1)
-        if ds is not None:
-            dblk = ds[:, start:start + k * d].reshape(N, k, d)
-            u = 2.0 * Js / qs[..., None]
-            with np.errstate(over="ignore", invalid="ignore"):  # a lost step (see _max_step): no certificate
-                Hd = w * dblk + u * (u * dblk).sum(-1, keepdims=True)
-                lb = -g - Hd
-                nt = np.sqrt((lb[..., 1:] ** 2).sum(-1))
-            lam_ok &= (lb[..., 0] > nt).all(1)
-            lam[:, start:start + k * d] = lb.reshape(N, -1)
     ls, lk = cones.lin
+    vs = None
     if lk:
         v = s[:, ls:ls + lk]
         ok &= (v > 0).all(1)
@@ -249,29 +252,50 @@ def _cone_terms(s: np.ndarray, ds: np.ndarray | None, cones: _Cones):
         grad[:, ls:ls + lk] = -1.0 / vs
         wdiag[:, ls:ls + lk] = 1.0 / (vs * vs)
         val -= np.log(vs).sum(1)
-        if ds is not None:
-            lb = 1.0 / vs - ds[:, ls:ls + lk] / (vs * vs)
-            lam_ok &= (lb > 0).all(1)
-            lam[:, ls:ls + lk] = lb
-    return grad, wdiag, lowrank, np.where(ok, val, np.inf), ok, lam, lam_ok
+    pieces.append(vs)
+    return grad, wdiag, lowrank, np.where(ok, val, np.inf), ok, pieces
+
+
+def _cone_duals(ds: np.ndarray, cones: _Cones, pieces: list):
+    r"""The dual point :math:`-\nabla\phi - \nabla^2\phi\,ds` (N, M) and its cone membership (N,), from the
+    ``pieces`` of :func:`_cone_primal` at the same ``s``."""
+    N, M = ds.shape
+    lam = np.zeros((N, M))
+    lam_ok = np.ones(N, dtype=bool)
+    for (start, k, d), (g, w, u) in zip(cones.soc, pieces):
+        dblk = ds[:, start:start + k * d].reshape(N, k, d)
+        with np.errstate(over="ignore", invalid="ignore"):  # a lost step (see _max_step): no certificate
+            Hd = w * dblk + u * (u * dblk).sum(-1, keepdims=True)
+            lb = -g - Hd
+            nt = np.sqrt((lb[..., 1:] ** 2).sum(-1))
+        lam_ok &= (lb[..., 0] > nt).all(1)
+        lam[:, start:start + k * d] = lb.reshape(N, -1)
+    ls, lk = cones.lin
+    if lk:
+        vs = pieces[-1]
+        lb = 1.0 / vs - ds[:, ls:ls + lk] / (vs * vs)
+        lam_ok &= (lb > 0).all(1)
+        lam[:, ls:ls + lk] = lb
+    return lam, lam_ok
 
 
 def _barrier_value(s: np.ndarray, cones: _Cones) -> np.ndarray:
-    N = len(s)
-    val = np.zeros(N)
-    ok = np.ones(N, dtype=bool)
+    """The barrier at ``s`` (..., M) (leading axes: problems, or trial points of each), ``inf`` outside."""
+    lead = s.shape[:-1]
+    val = np.zeros(lead)
+    ok = np.ones(lead, dtype=bool)
     for start, k, d in cones.soc:
-        blk = s[:, start:start + k * d].reshape(N, k, d)
+        blk = s[..., start:start + k * d].reshape(lead + (k, d))
         h = blk[..., 0]
         ntl = np.sqrt((blk[..., 1:] ** 2).sum(-1))
         q = (h - ntl) * (h + ntl)
-        ok &= (h > ntl).all(1)
-        val -= np.log(np.where(q > 0, q, 1.0)).sum(1)
+        ok &= (h > ntl).all(-1)
+        val -= np.log(np.where(q > 0, q, 1.0)).sum(-1)
     ls, lk = cones.lin
     if lk:
-        v = s[:, ls:ls + lk]
-        ok &= (v > 0).all(1)
-        val -= np.log(np.where(v > 0, v, 1.0)).sum(1)
+        v = s[..., ls:ls + lk]
+        ok &= (v > 0).all(-1)
+        val -= np.log(np.where(v > 0, v, 1.0)).sum(-1)
     return np.where(ok, val, np.inf)
 
 
@@ -338,7 +362,7 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         work += act.size
         Aa, Ata, ba, za, ta = A[act], At[act], b[act], z[act], tau[act]
         s = np.einsum("nmj,nj->nm", Aa, za) + ba
-        grad, wdiag, lowrank, _, _, _, _ = _cone_terms(s, None, cones)
+        grad, wdiag, lowrank, val, _, pieces = _cone_primal(s, cones)
         g = np.einsum("njm,nm->nj", Ata, grad)
         g[:, it] += 1.0 / ta
         H = Ata @ (wdiag[..., None] * Aa)
@@ -359,7 +383,7 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
             dec = -(g * dz).sum(1)
         ds = np.einsum("nmj,nj->nm", Aa, dz)
         # the dual certificate of this Newton system: A^T lam = e_it
-        *_, lam, lam_ok = _cone_terms(s, ds, cones)
+        lam, lam_ok = _cone_duals(ds, cones, pieces)
         lam *= ta[:, None]
         res = np.einsum("njm,nm->nj", Ata, lam)
         res[:, it] -= 1.0
@@ -367,11 +391,17 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         cert = np.where(lam_ok & np.isfinite(lam).all(1), -(lam * ba).sum(1) - margin, -np.inf)
         lower[act] = np.maximum(lower[act], cert)
         # damped step (Armijo on the barrier objective; infeasible trials are +inf)
-        def fun(al, s=s, ds=ds, za=za, dz=dz, ta=ta):
-            return (za[:, it] + al * dz[:, it]) / ta + _barrier_value(s + al[:, None] * ds, cones)
-
         a0 = np.minimum(1.0, 0.99 * _max_step(s, ds, cones))
-        alpha = a0 * st._backtrack(lambda al: fun(al * a0), a0 * np.maximum(dec, 0.0), np.ones(len(act), dtype=bool))
+
+        def fun(al, idx=None, s=s, ds=ds, za=za, dz=dz, ta=ta, a0=a0):  # al (K, N): trials at al * a0
+            if idx is not None:
+                s, ds, za, dz, ta, a0 = s[idx], ds[idx], za[idx], dz[idx], ta[idx], a0[idx]
+            al = al * a0
+            return (za[:, it] + al * dz[:, it]) / ta + _barrier_value(s + al[..., None] * ds, cones)
+
+        # the steps of st._backtrack (one trial per call), several trials per call; fun(0) is the value at s
+        alpha = a0 * st._backtrack_trials(fun, a0 * np.maximum(dec, 0.0), np.ones(len(act), dtype=bool),
+                                          f0=za[:, it] / ta + val, subset=0.5)
         z[act] = za + alpha[:, None] * dz
         cen = dec <= center_tol
         tau[act] = np.where(cen, ta / tau_factor, ta)

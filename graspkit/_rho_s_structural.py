@@ -476,6 +476,27 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
     return alpha
 
 
+def _sum_contacts(q: np.ndarray) -> np.ndarray:
+    """``q`` (K, m, N) summed over its contact axis 1 in the order numpy's ``sum`` over a contiguous last axis
+    of length ``m`` adds (so equal bit for bit to ``q.transpose(0, 2, 1).sum(-1)``): one by one below 8
+    terms, else its pairwise scheme of 8 running sums (numpy's ``pairwise_sum``, blocks up to 128)."""
+    m = q.shape[1]
+    if m < 8:
+        return q.sum(1)  # a middle axis is summed in order, as a last axis of fewer than 8 terms
+    if m > 128:
+        return np.ascontiguousarray(q.transpose(0, 2, 1)).sum(-1)
+    r = [q[:, j].copy() for j in range(8)]
+    i = 8
+    while i < m - m % 8:
+        for j in range(8):
+            r[j] += q[:, i + j]
+        i += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for i in range(m - m % 8, m):
+        out += q[:, i]
+    return out
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -780,6 +801,11 @@ def _hess_blocks(F, D: StructuralData):
     return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
 
 
+#: the entries of the blocks of :func:`_hess_blocks` in the row or column of theta (index 3 of the globals)
+_THETA_COLS = ((slice(3, 16, 4), slice(12, 16)), (3,), (3,), ()) * 2
+
+_TWO_EYE3 = 2 * np.eye(3)
+
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
 
@@ -807,6 +833,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             mg = np.minimum(mg, np.where(spin, F.a0 - np.abs(F.lin), np.inf))
         th = mg.min(1) - 1.0
+    x1, x2 = x[..., 0].copy(), x[..., 1].copy()  # the offsets, each (N, m) contiguous
     HB = list(_hess_blocks(F, D))
     done = np.zeros(N, dtype=bool)
     infeasible = np.zeros(N, dtype=bool)
@@ -816,33 +843,36 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    Dn, Do, Dt = D.n[None], D.o[None], D.t[None]
-    muc = mu[..., None]
+    nT, oT, tT = (np.ascontiguousarray(q.T) for q in (D.n, D.o, D.t))  # (3, m)
+    mu2 = 2 * mu
+    spinT = None if spin is None else spin.T  # (m, 1)
 
     def flush(sel):
         o = orig[sel]
         out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
-        out_tau[o], out_e[o], out_x[o], out_conv[o] = tau[sel], e[sel], x[sel], converged[sel]
+        out_tau[o], out_e[o], out_conv[o] = tau[sel], e[sel], converged[sel]
+        out_x[o, :, 0], out_x[o, :, 1] = x1[sel], x2[sel]
         out_shift[o] = F.shift[sel]
 
     def rehess(sel):
-        new = _hess_blocks(F.subset(np.flatnonzero(sel)), D)
-        for h, hn in zip(HB, new):
+        # gamma -> 0 (phase 2): the only entries of the constant Hessians that depend on gamma are those of
+        # theta (index 3) in grad a (so in Hs and GaGa), which become 0
+        for h, cols in zip(HB, _THETA_COLS):
             if h is not None:
-                h[sel] = hn
+                for c in cols:
+                    h[sel, :, c] = 0.0
 
     it = 0
     while not done.all() and it < max_iter:
         it += 1
-        if done.mean() > 0.3:  # compact: work on the unfinished problems only
+        if np.count_nonzero(done) / N > 0.3:  # compact: work on the unfinished problems only
             flush(done)
             k = np.flatnonzero(~done)
-            orig, e, th, x, tau, phase = orig[k], e[k], th[k], x[k], tau[k], phase[k]
+            orig, e, th, x1, x2, tau, phase = orig[k], e[k], th[k], x1[k], x2[k], tau[k], phase[k]
             done, infeasible, converged = done[k], infeasible[k], converged[k]
             HB = [None if h is None else h[k] for h in HB]
             F = F.subset(k)
             N = len(orig)
-        x1, x2 = x[..., 0], x[..., 1]
         a = F.a0 + e @ n_ + F.ax1 * x1 + F.ax2 * x2 - (F.gamma * th - F.shift)[:, None]
         y0 = F.y00 + mu * (e @ o_) - F.k * x2
         y1 = F.y01 + mu * (e @ t_) + F.k * x1
@@ -851,7 +881,9 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         inv = 1.0 / s
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
-        U[..., 0:3] = 2 * a[..., None] * Dn - 2 * muc * (y0[..., None] * Do + y1[..., None] * Dt)
+        a2 = 2 * a
+        for j in range(3):
+            U[..., j] = a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])
         U[..., 3] = -2 * a * F.gamma[:, None]
         U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
         U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
@@ -862,7 +894,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             lp = np.where(spin, a + F.lin, 1.0)
             w1 = np.where(spin, 1.0 / lm + 1.0 / lp, 0.0)
             w2 = np.where(spin, 1.0 / lm**2 + 1.0 / lp**2, 0.0)
-            gl[..., 0:3] -= w1[..., None] * Dn
+            gl[..., 0:3] -= w1[..., None] * D.n[None]
             gl[..., 3] += w1 * F.gamma[:, None]
             gl[..., 4] -= w1 * F.ax1
             gl[..., 5] -= w1 * F.ax2
@@ -900,7 +932,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        S[:, 0:3, 0:3] += 2 * np.eye(3) / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        S[:, 0:3, 0:3] += _TWO_EYE3 / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
         det = h00 * h11 - h01 * h01
         i00, i01, i11 = h11 / det, -h01 / det, h00 / det
         HI0 = Hg0 * i00[..., None] + Hg1 * i01[..., None]  # (Hgx Hxx^-1) columns
@@ -933,22 +965,30 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         e1 = -2 * (e * de).sum(1)
         e2 = -(de * de).sum(1)
 
-        line = (s, c1, c2, a, da, sb, b1, b2, se, e1, e2, targ, dtg, th, dth, tau, F.sigma, F.lin)
+        # contact-major (m, N) copies of the per-contact coefficients: the trials are (K, m, N), whose sums
+        # over the contacts add contiguous rows (in the order of numpy's sum over a last axis: _sum_contacts)
+        lineT = [np.ascontiguousarray(q.T) for q in ((s, c1, c2, a, da, sb, b1, b2) if spin is None else
+                                                      (s, c1, c2, a, da, sb, b1, b2, F.lin))]
+        line = (se, e1, e2, targ, dtg, th, dth, tau, F.sigma)
 
         def barrier(al, idx=None):  # al (K, N): K trial lengths at once (of the problems idx, default all)
-            s_, c1_, c2_, a_, da_, sb_, b1_, b2_, se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_, lin_ = (
-                line if idx is None else [q[idx] for q in line])
-            A = al[..., None]
+            if idx is None:
+                qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = lineT, line
+            else:
+                qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = [q[:, idx] for q in lineT], [q[idx] for q in line]
+            s_, c1_, c2_, a_, da_, sb_, b1_, b2_ = qT[:8]
+            A = al[:, None, :]
             sc = s_ + A * (c1_ + A * c2_)
             aa = a_ + A * da_
             sbb = sb_ + A * (b1_ + A * b2_)
             see = se_ + al * (e1_ + al * e2_)
             with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
-                f = -np.log(sc).sum(-1) - np.log(sbb).sum(-1)
+                f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
                 f -= np.log(see)
                 if spin is not None:
-                    f -= np.where(spin, np.log(aa - lin_) + np.log(aa + lin_), 0.0).sum(-1)
-            ok = (f < np.inf) & (aa > 0).all(-1) & (tg_ + al * dtg_ > 0)
+                    lin_ = qT[8]
+                    f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
+            ok = (f < np.inf) & (aa > 0).all(1) & (tg_ + al * dtg_ > 0)
             return np.where(ok, f + sig_ * (th_ + al * dth_) / tau_, np.inf)
 
         # barrier(0) from the current arguments (the same values: each trial argument at 0 is exact)
@@ -962,13 +1002,14 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
-        x = x + alpha[:, None, None] * np.stack([dx1, dx2], axis=-1)
+        x1 = x1 + alpha[:, None] * dx1
+        x2 = x2 + alpha[:, None] * dx2
         # phase 1 -> 2 as soon as w > 0
         sw = active & (phase == 1) & (th > 0)
         if sw.any():
             phase[sw] = 2
             F.gamma[sw], F.beta[sw], F.T[sw], F.sigma[sw] = 0.0, 1.0, 0.0, 1.0
-            t0 = np.hypot(x[sw, :, 0], x[sw, :, 1]).max(1)
+            t0 = np.hypot(x1[sw], x2[sw]).max(1)
             th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[sw] = np.maximum(th[sw], 1e-3) / nu
             dec[sw] = np.inf
@@ -983,7 +1024,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             phase[deg] = 2
             F.shift[deg] = -th[deg] + nu * tau[deg]
             F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
-            t0 = np.hypot(x[deg, :, 0], x[deg, :, 1]).max(1)
+            t0 = np.hypot(x1[deg], x2[deg]).max(1)
             th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[deg] = np.maximum(th[deg], 1e-3) / nu
             rehess(deg)
