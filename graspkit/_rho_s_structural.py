@@ -365,8 +365,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis (broadcast), without numpy's cross overhead."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
-    out[..., 0] = a1 * b2 - a2 * b1
+    c0 = a1 * b2 - a2 * b1  # of the broadcast shape and type
+    out = np.empty(c0.shape + (3,), dtype=c0.dtype)
+    out[..., 0] = c0
     out[..., 1] = a2 * b0 - a0 * b2
     out[..., 2] = a0 * b1 - a1 * b0
     return out
@@ -540,9 +541,11 @@ class _Batch:
         y[..., 0] = D.mu * qo
         y[..., 1] = D.mu * qt
         y[..., 2] = D.soc_mu_s * qs
-        lin = np.empty(a.shape + (2,))
-        lin[..., 0] = a - D.lin_mu_s * qs
-        lin[..., 1] = a + D.lin_mu_s * qs
+        lin = None  # (only with soft linear contacts)
+        if D.spin_lin.any():
+            lin = np.empty(a.shape + (2,))
+            lin[..., 0] = a - D.lin_mu_s * qs
+            lin[..., 1] = a + D.lin_mu_s * qs
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
@@ -570,11 +573,16 @@ class _Batch:
         pt = phi @ D.t.T
         # rank-one rows v_r (N, m, R, k) and weights W_r (N, m, R): grad(s)/s (1), grad a (-2/s), the
         # three grad y_l (+2/s), the soft linear pair grad(d_n -+ mu_s q_s) (1/l^2), the ball's grad/sb (1)
-        V = np.zeros((N, m, R, k))
-        W = np.empty((N, m, R))
-        V[..., 1, 0:3] = D.n
-        V[..., 2, 0:3] = D.mu[:, None] * D.o
-        V[..., 3, 0:3] = D.mu[:, None] * D.t
+        if getattr(self, "_VW0", None) is None:  # the constant entries, once per batch
+            V0 = np.zeros((N, m, R, k))
+            V0[..., 1, 0:3] = D.n
+            V0[..., 2, 0:3] = D.mu[:, None] * D.o
+            V0[..., 3, 0:3] = D.mu[:, None] * D.t
+            W0 = np.empty((N, m, R))
+            W0[..., 0] = 1.0
+            W0[..., R - 1] = 1.0
+            self._VW0 = (V0, W0)
+        V, W = self._VW0[0].copy(), self._VW0[1].copy()
         V[..., 1, ith] = -self.gamma[:, None]
         V[..., 1, p] = -pt
         V[..., 1, p + 1] = po
@@ -582,9 +590,11 @@ class _Batch:
         V[..., 3, p] = D.mu * pn
         if self.joint:
             B = self.B
-            V[..., 1, 3:5] = _cross(r, D.n) @ B
-            V[..., 2, 3:5] = D.mu[:, None] * (_cross(r, D.o) @ B)
-            V[..., 3, 3:5] = D.mu[:, None] * (_cross(r, D.t) @ B)
+            # r x n, r x o, r x t at once (N, 3, m, 3), each times B: the same products as one at a time
+            rB = _cross(r[:, None], np.stack([D.n, D.o, D.t])) @ B[:, None]
+            V[..., 1, 3:5] = rB[:, 0]
+            V[..., 2, 3:5] = D.mu[:, None] * rB[:, 1]
+            V[..., 3, 3:5] = D.mu[:, None] * rB[:, 2]
             Btn = D.n @ B  # (N, m, 2)
             V[..., 4, 3:5] = D.soc_mu_s[:, None] * Btn
         ny2 = (y * y).sum(-1)
@@ -593,7 +603,6 @@ class _Batch:
         inv = 1.0 / s
         gs = 2 * a[..., None] * V[..., 1, :] - 2 * (y[..., :, None] * V[..., 2:5, :]).sum(-2)
         V[..., 0, :] = gs * inv[..., None]
-        W[..., 0] = 1.0
         W[..., 1] = -2 * inv
         W[..., 2:5] = 2 * inv[..., None]
         gl = -V[..., 0, :]
@@ -615,7 +624,6 @@ class _Batch:
         ib = 1.0 / sb
         V[..., R - 1, ith] = 2 * (targ * self.beta)[:, None] * ib
         V[..., R - 1, p:] = -2 * x * ib[..., None]
-        W[..., R - 1] = 1.0
         gl -= V[..., R - 1, :]
         Vw = V * W[..., None]
         Hgg = np.swapaxes(Vw[..., :p].reshape(N, m * R, p), 1, 2) @ V[..., :p].reshape(N, m * R, p)
@@ -641,7 +649,7 @@ class _Batch:
         gg[:, ith] = self.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        Hgg[:, 0:3, 0:3] += 2 * np.eye(3)[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        Hgg[:, 0:3, 0:3] += _TWO_EYE3[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
         return gl, gg, Hgg, Hgx, Hxx
 
     def newton(self, g, x, tau, parts=None):
@@ -694,7 +702,8 @@ class _Batch:
         dx[~active] = 0.0
         decpos = np.maximum(dec, 0.0)
         if self.joint:  # keep the rotation chart local
-            nw = np.linalg.norm(dg[:, 3:5], axis=1)
+            w_ = dg[:, 3:5]
+            nw = np.sqrt((w_ * w_).sum(1))  # = np.linalg.norm(w_, axis=1), without its overhead
             f = np.minimum(1.0, self.trust / np.maximum(nw, 1e-300))
             dg *= f[:, None]
             dx *= f[:, None, None]
@@ -707,7 +716,9 @@ class _Batch:
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
-        A, Y, Lq, Tq = quad(0), quad(1), quad(2), quad(3)
+        has_spin = self.D.spin_lin.any()
+        A, Y, Tq = quad(0), quad(1), quad(3)
+        Lq = quad(2) if has_spin else None
         sig = self.sigma
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
@@ -716,7 +727,6 @@ class _Batch:
             Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
-            lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
             targ = Tq[0] + al * (Tq[1] + al * Tq[2])
             xx = x + Al[..., None] * dx
             ee = g[:, 0:3] + Al * dg[:, 0:3]
@@ -727,7 +737,9 @@ class _Batch:
             se = E_BALL**2 - (ee * ee).sum(-1)
             with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
                 v = -np.log(sc).sum(-1) - np.log(sb).sum(-1)
-                v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
+                if has_spin:  # (else the logs of 1: a zero)
+                    lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
+                    v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
                 v -= np.log(se)
             ok = (v < np.inf) & (a > ny).all(-1) & (targ > 0)
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
