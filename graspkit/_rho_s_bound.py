@@ -299,6 +299,24 @@ def _barrier_value(s: np.ndarray, cones: _Cones) -> np.ndarray:
     return np.where(ok, val, np.inf)
 
 
+def _padded_cones(s: np.ndarray, ds: np.ndarray, cones: _Cones):
+    """The cone blocks of ``s`` and ``ds`` as ``[(blk, dblk)]`` (N, k, d): one pair per group, or, with several
+    groups, one pair of every cone with its tail padded by zeros to the largest dimension (a zero tail term
+    adds exactly 0 to the sums of :func:`_max_step`, which is then one pass instead of one per group)."""
+    N = len(s)
+    if len(cones.soc) <= 1:
+        return [(s[:, a:a + k * d].reshape(N, k, d), ds[:, a:a + k * d].reshape(N, k, d)) for a, k, d in cones.soc]
+    dm = max(d for _, _, d in cones.soc)
+    K = sum(k for _, k, _ in cones.soc)
+    blk, dbl = np.zeros((N, K, dm)), np.zeros((N, K, dm))
+    i = 0
+    for a, k, d in cones.soc:
+        blk[:, i:i + k, :d] = s[:, a:a + k * d].reshape(N, k, d)
+        dbl[:, i:i + k, :d] = ds[:, a:a + k * d].reshape(N, k, d)
+        i += k
+    return [(blk, dbl)]
+
+
 def _max_step(s: np.ndarray, ds: np.ndarray, cones: _Cones) -> np.ndarray:
     """Largest ``a`` (N,) with ``s + a ds`` in the closed cone (``inf`` when unbounded), for interior ``s``."""
     N = len(s)
@@ -306,9 +324,7 @@ def _max_step(s: np.ndarray, ds: np.ndarray, cones: _Cones) -> np.ndarray:
     # a Newton step that has lost a problem numerically (|ds| near the overflow limit) gives inf/nan here:
     # the caller stops such problems with the certificate they have, so the overflow is not an error
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for start, k, d in cones.soc:
-            blk = s[:, start:start + k * d].reshape(N, k, d)
-            dbl = ds[:, start:start + k * d].reshape(N, k, d)
+        for blk, dbl in _padded_cones(s, ds, cones):
             h, dh = blk[..., 0], dbl[..., 0]
             q0 = h * h - (blk[..., 1:] ** 2).sum(-1)
             q1 = 2 * (h * dh - (blk[..., 1:] * dbl[..., 1:]).sum(-1))

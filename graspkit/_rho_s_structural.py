@@ -541,11 +541,9 @@ class _Batch:
         y[..., 0] = D.mu * qo
         y[..., 1] = D.mu * qt
         y[..., 2] = D.soc_mu_s * qs
-        lin = None  # (only with soft linear contacts)
-        if D.spin_lin.any():
-            lin = np.empty(a.shape + (2,))
-            lin[..., 0] = a - D.lin_mu_s * qs
-            lin[..., 1] = a + D.lin_mu_s * qs
+        lin = np.empty(a.shape + (2,))
+        lin[..., 0] = a - D.lin_mu_s * qs
+        lin[..., 1] = a + D.lin_mu_s * qs
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
