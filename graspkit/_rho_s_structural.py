@@ -1014,9 +1014,9 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         th = th + alpha * dth
         x1 = x1 + alpha[:, None] * dx1
         x2 = x2 + alpha[:, None] * dx2
-        # phase 1 -> 2 as soon as w > 0
-        sw = active & (phase == 1) & (th > 0)
-        if sw.any():
+        # phase 1 -> 2 as soon as w > 0 (the phase-1 tests only while a problem is in phase 1)
+        sw = active & (phase == 1) & (th > 0) if (phase == 1).any() else None
+        if sw is not None and sw.any():
             phase[sw] = 2
             F.gamma[sw], F.beta[sw], F.T[sw], F.sigma[sw] = 0.0, 1.0, 0.0, 1.0
             t0 = np.hypot(x1[sw], x2[sw]).max(1)
@@ -1025,30 +1025,33 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             dec[sw] = np.inf
             rehess(sw)
         cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
-        p1 = cen & (phase == 1)
-        # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
-        # that must sit on the rotation axis, delta_i = 0).  Relax zeta_i >= 0 to zeta_i >= -shift
-        # (shift <= 3 nu tau_stall) and continue with phase 2 from the current point
-        deg = p1 & (tau < tau_stall) & (th <= 0) & (th + 2 * nu * tau >= 0)
-        if deg.any():
-            phase[deg] = 2
-            F.shift[deg] = -th[deg] + nu * tau[deg]
-            F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
-            t0 = np.hypot(x1[deg], x2[deg]).max(1)
-            th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
-            tau[deg] = np.maximum(th[deg], 1e-3) / nu
-            rehess(deg)
-            cen &= ~deg
-            p1 &= ~deg
-        inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
-        infeasible |= inf_now
-        done |= inf_now
+        if (phase == 1).any():
+            p1 = cen & (phase == 1)
+            # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
+            # that must sit on the rotation axis, delta_i = 0).  Relax zeta_i >= 0 to zeta_i >= -shift
+            # (shift <= 3 nu tau_stall) and continue with phase 2 from the current point
+            deg = p1 & (tau < tau_stall) & (th <= 0) & (th + 2 * nu * tau >= 0)
+            if deg.any():
+                phase[deg] = 2
+                F.shift[deg] = -th[deg] + nu * tau[deg]
+                F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
+                t0 = np.hypot(x1[deg], x2[deg]).max(1)
+                th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
+                tau[deg] = np.maximum(th[deg], 1e-3) / nu
+                rehess(deg)
+                cen &= ~deg
+                p1 &= ~deg
+            inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
+            infeasible |= inf_now
+            done |= inf_now
+            converged |= inf_now
         p2 = cen & (phase == 2)
         fin = p2 & (tau <= tau_min)
         done |= fin
-        converged |= fin | inf_now
+        converged |= fin
         more = cen & ~done
-        tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
+        if more.any():
+            tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
     flush(np.ones(N, dtype=bool))
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
