@@ -8,8 +8,14 @@ check=False)``) at 1000 and 300 samples.  Each case is timed in a subprocess per
 ``--baseline PATH``), alternately for ``--rounds`` rounds, best of ``--repeat`` calls each (CPU time, one BLAS
 thread), and the values are compared (the largest relative difference of the value and of the candidates).
 
+Measured (393aba9 against e68bc3a, a shared 2-core machine under load, so old/new ratios swing by +-0.2 from
+one run to the next; about 5 minutes): the values and candidates equal bit for bit on every case; the wedge
+at 1000 samples 60.2 -> 52.2 ms, seeded grasps in total 11.2 -> 9.4 s (old/new 1.19, 0.8-1.6 per case).
+Alternating single runs of the wedge alone (best of 15, best of 3 runs): search(1000) 55.8-60.4 -> 47.9-50.7 ms,
+search(300) 38.3-39.2 -> 33.5-35.5 ms, rho_s(wedge) 84.9-92.3 -> 82.5-84.7 ms.
+
 Run:  OMP_NUM_THREADS=1 /tmp/venv/bin/python bench/bench_structural_search.py --baseline /tmp/base_s7
-      [--grasps 20] [--repeat 5] [--rounds 2]
+      [--grasps 20] [--repeat 3] [--rounds 2]
 """
 
 from __future__ import annotations

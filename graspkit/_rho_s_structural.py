@@ -44,6 +44,15 @@ A ball :math:`\|\varepsilon\| \le E` (``E = 1e3`` scaled units) keeps phase 1 bo
 inactive at every solution met (it would bind only for a grasp within rounding of admitting a pure
 translation).
 
+Rounding: the search is sensitive to the last bit of the coarse solutions (one ulp more on every Newton
+step of the batched barrier moved the returned ``phi`` by up to 7e-6 and values by 1.5e-12 on seeded
+grasps 0-99, and changed iteration counts: the joint local solves start from them), so the line searches'
+shortcuts perform the same floating-point operations, bit for bit: ``fun(0)`` from the current arguments,
+the trials in a contact-major layout whose contact sums follow numpy's order for a last axis
+(:func:`_sum_contacts`), later trials on the problems still searching only (each problem's value depends on
+its own data).  The BLAS products and solves keep their shapes: a problem solved in a smaller batch may
+differ by an ulp (tests/test_structural_search_speed.py), so the compaction policy is part of the result.
+
 Degenerate directions: when the best placement puts a contact exactly on the rotation axis
 (:math:`\delta_i = 0`, at the apex of its cone) the feasible set has an empty interior and
 :math:`w^* = 0`.  Phase 1 then ends with :math:`-2\nu\tau \le w \le 0` at ``tau_stall = 1e-10``; such a
