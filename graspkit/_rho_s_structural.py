@@ -44,6 +44,15 @@ A ball :math:`\|\varepsilon\| \le E` (``E = 1e3`` scaled units) keeps phase 1 bo
 inactive at every solution met (it would bind only for a grasp within rounding of admitting a pure
 translation).
 
+Rounding: the search is sensitive to the last bit of the coarse solutions (one ulp more on every Newton
+step of the batched barrier moved the returned ``phi`` by up to 7e-6 and values by 1.5e-12 on seeded
+grasps 0-99, and changed iteration counts: the joint local solves start from them), so the line searches'
+shortcuts perform the same floating-point operations, bit for bit: ``fun(0)`` from the current arguments,
+the trials in a contact-major layout whose contact sums follow numpy's order for a last axis
+(:func:`_sum_contacts`), later trials on the problems still searching only (each problem's value depends on
+its own data).  The BLAS products and solves keep their shapes: a problem solved in a smaller batch may
+differ by an ulp (tests/test_structural_search_speed.py), so the compaction policy is part of the result.
+
 Degenerate directions: when the best placement puts a contact exactly on the rotation axis
 (:math:`\delta_i = 0`, at the apex of its cone) the feasible set has an empty interior and
 :math:`w^* = 0`.  Phase 1 then ends with :math:`-2\nu\tau \le w \le 0` at ``tau_stall = 1e-10``; such a
@@ -365,8 +374,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis (broadcast), without numpy's cross overhead."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
-    out[..., 0] = a1 * b2 - a2 * b1
+    c0 = a1 * b2 - a2 * b1  # of the broadcast shape and type
+    out = np.empty(c0.shape + (3,), dtype=c0.dtype)
+    out[..., 0] = c0
     out[..., 1] = a2 * b0 - a0 * b2
     out[..., 2] = a0 * b1 - a1 * b0
     return out
@@ -427,35 +437,74 @@ def _backtrack(fun, dec: np.ndarray, todo: np.ndarray) -> np.ndarray:
     return alpha
 
 
+_POW2 = np.ldexp(1.0, -np.arange(64))  # the trial step lengths 2^-j
+
+
 def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, chunk: int = 4,
-                      halvings: int = 60) -> np.ndarray:
+                      halvings: int = 60, f0: np.ndarray | None = None, subset: float = 0.0) -> np.ndarray:
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
     evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
-    (K, N).  The first call evaluates ``0`` and the ``first`` longest steps, the next ones ``chunk``
-    shorter steps each, until every problem in ``todo`` has its step: the same steps as one trial per
-    call, in fewer (numpy-overhead bound) calls."""
+    (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
+    steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
+    same steps as one trial per call, in fewer (numpy-overhead bound) calls.
+
+    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (``al`` (K, len(idx)));
+    a later call does so when at most ``subset`` times the problems still search (each problem's value
+    depends on its own data only, so the steps are the same)."""
     N = len(dec)
     alpha = np.ones(N)
     todo = todo.copy()
-    f0 = None
     j = 0
-    while j < halvings and todo.any():
-        k = min(first if f0 is None else chunk, halvings - j)
-        al = np.ldexp(1.0, -np.arange(j, j + k))
-        A = np.broadcast_to(al[:, None], (k, N))
+    while j < halvings:
+        left = np.flatnonzero(todo)
+        if left.size == 0:
+            break
+        k = min(first if j == 0 else chunk, halvings - j)
+        al = _POW2[j:j + k]
+        if j > 0 and left.size <= subset * N:
+            ft = fun(np.repeat(al[:, None], left.size, axis=1), left)
+            good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
+            hit = good.any(0)
+            alpha[left[hit]] = al[good.argmax(0)[hit]]
+            todo[left[hit]] = False
+            j += k
+            continue
         if f0 is None:
-            ft = fun(np.vstack([np.zeros((1, N)), A]))
+            A = np.zeros((k + 1, N))
+            A[1:] = al[:, None]
+            ft = fun(A)
             f0, ft = ft[0], ft[1:]
         else:
-            ft = fun(A)
-        good = np.isfinite(ft) & (ft <= f0 - 0.25 * A * dec + 1e-13 * np.abs(f0)) & todo
+            ft = fun(np.repeat(al[:, None], N, axis=1))
+        good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
         todo &= ~hit
         j += k
     alpha[todo] = 0.0
     return alpha
+
+
+def _sum_contacts(q: np.ndarray) -> np.ndarray:
+    """``q`` (K, m, N) summed over its contact axis 1 in the order numpy's ``sum`` over a contiguous last axis
+    of length ``m`` adds (so equal bit for bit to ``q.transpose(0, 2, 1).sum(-1)``): one by one below 8
+    terms, else its pairwise scheme of 8 running sums (numpy's ``pairwise_sum``, blocks up to 128)."""
+    m = q.shape[1]
+    if m < 8:
+        return q.sum(1)  # a middle axis is summed in order, as a last axis of fewer than 8 terms
+    if m > 128:
+        return np.ascontiguousarray(q.transpose(0, 2, 1)).sum(-1)
+    r = [q[:, j].copy() for j in range(8)]
+    i = 8
+    while i < m - m % 8:
+        for j in range(8):
+            r[j] += q[:, i + j]
+        i += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for i in range(m - m % 8, m):
+        out += q[:, i]
+    return out
 
 
 class _Batch:
@@ -531,11 +580,16 @@ class _Batch:
         pt = phi @ D.t.T
         # rank-one rows v_r (N, m, R, k) and weights W_r (N, m, R): grad(s)/s (1), grad a (-2/s), the
         # three grad y_l (+2/s), the soft linear pair grad(d_n -+ mu_s q_s) (1/l^2), the ball's grad/sb (1)
-        V = np.zeros((N, m, R, k))
-        W = np.empty((N, m, R))
-        V[..., 1, 0:3] = D.n
-        V[..., 2, 0:3] = D.mu[:, None] * D.o
-        V[..., 3, 0:3] = D.mu[:, None] * D.t
+        if getattr(self, "_VW0", None) is None:  # the constant entries, once per batch
+            V0 = np.zeros((N, m, R, k))
+            V0[..., 1, 0:3] = D.n
+            V0[..., 2, 0:3] = D.mu[:, None] * D.o
+            V0[..., 3, 0:3] = D.mu[:, None] * D.t
+            W0 = np.empty((N, m, R))
+            W0[..., 0] = 1.0
+            W0[..., R - 1] = 1.0
+            self._VW0 = (V0, W0)
+        V, W = self._VW0[0].copy(), self._VW0[1].copy()
         V[..., 1, ith] = -self.gamma[:, None]
         V[..., 1, p] = -pt
         V[..., 1, p + 1] = po
@@ -543,9 +597,11 @@ class _Batch:
         V[..., 3, p] = D.mu * pn
         if self.joint:
             B = self.B
-            V[..., 1, 3:5] = _cross(r, D.n) @ B
-            V[..., 2, 3:5] = D.mu[:, None] * (_cross(r, D.o) @ B)
-            V[..., 3, 3:5] = D.mu[:, None] * (_cross(r, D.t) @ B)
+            # r x n, r x o, r x t at once (N, 3, m, 3), each times B: the same products as one at a time
+            rB = _cross(r[:, None], np.stack([D.n, D.o, D.t])) @ B[:, None]
+            V[..., 1, 3:5] = rB[:, 0]
+            V[..., 2, 3:5] = D.mu[:, None] * rB[:, 1]
+            V[..., 3, 3:5] = D.mu[:, None] * rB[:, 2]
             Btn = D.n @ B  # (N, m, 2)
             V[..., 4, 3:5] = D.soc_mu_s[:, None] * Btn
         ny2 = (y * y).sum(-1)
@@ -554,7 +610,6 @@ class _Batch:
         inv = 1.0 / s
         gs = 2 * a[..., None] * V[..., 1, :] - 2 * (y[..., :, None] * V[..., 2:5, :]).sum(-2)
         V[..., 0, :] = gs * inv[..., None]
-        W[..., 0] = 1.0
         W[..., 1] = -2 * inv
         W[..., 2:5] = 2 * inv[..., None]
         gl = -V[..., 0, :]
@@ -576,7 +631,6 @@ class _Batch:
         ib = 1.0 / sb
         V[..., R - 1, ith] = 2 * (targ * self.beta)[:, None] * ib
         V[..., R - 1, p:] = -2 * x * ib[..., None]
-        W[..., R - 1] = 1.0
         gl -= V[..., R - 1, :]
         Vw = V * W[..., None]
         Hgg = np.swapaxes(Vw[..., :p].reshape(N, m * R, p), 1, 2) @ V[..., :p].reshape(N, m * R, p)
@@ -602,7 +656,7 @@ class _Batch:
         gg[:, ith] = self.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        Hgg[:, 0:3, 0:3] += 2 * np.eye(3)[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        Hgg[:, 0:3, 0:3] += _TWO_EYE3[None] / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
         return gl, gg, Hgg, Hgx, Hxx
 
     def newton(self, g, x, tau, parts=None):
@@ -655,7 +709,8 @@ class _Batch:
         dx[~active] = 0.0
         decpos = np.maximum(dec, 0.0)
         if self.joint:  # keep the rotation chart local
-            nw = np.linalg.norm(dg[:, 3:5], axis=1)
+            w_ = dg[:, 3:5]
+            nw = np.sqrt((w_ * w_).sum(1))  # = np.linalg.norm(w_, axis=1), without its overhead
             f = np.minimum(1.0, self.trust / np.maximum(nw, 1e-300))
             dg *= f[:, None]
             dx *= f[:, None, None]
@@ -668,7 +723,9 @@ class _Batch:
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
-        A, Y, Lq, Tq = quad(0), quad(1), quad(2), quad(3)
+        has_spin = self.D.spin_lin.any()
+        A, Y, Tq = quad(0), quad(1), quad(3)
+        Lq = quad(2) if has_spin else None
         sig = self.sigma
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
@@ -677,7 +734,6 @@ class _Batch:
             Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
-            lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
             targ = Tq[0] + al * (Tq[1] + al * Tq[2])
             xx = x + Al[..., None] * dx
             ee = g[:, 0:3] + Al * dg[:, 0:3]
@@ -688,7 +744,9 @@ class _Batch:
             se = E_BALL**2 - (ee * ee).sum(-1)
             with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
                 v = -np.log(sc).sum(-1) - np.log(sb).sum(-1)
-                v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
+                if has_spin:  # (else the logs of 1: a zero)
+                    lin = Lq[0] + Al[..., None] * (Lq[1] + Al[..., None] * Lq[2])
+                    v -= np.log(np.where(spin, lin, 1.0)).sum(axis=(-2, -1))
                 v -= np.log(se)
             ok = (v < np.inf) & (a > ny).all(-1) & (targ > 0)
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
@@ -762,6 +820,11 @@ def _hess_blocks(F, D: StructuralData):
     return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
 
 
+#: the entries of the blocks of :func:`_hess_blocks` in the row or column of theta (index 3 of the globals)
+_THETA_COLS = ((slice(3, 16, 4), slice(12, 16)), (3,), (3,), ()) * 2
+
+_TWO_EYE3 = 2 * np.eye(3)
+
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
 
@@ -789,6 +852,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             mg = np.minimum(mg, np.where(spin, F.a0 - np.abs(F.lin), np.inf))
         th = mg.min(1) - 1.0
+    x1, x2 = x[..., 0].copy(), x[..., 1].copy()  # the offsets, each (N, m) contiguous
     HB = list(_hess_blocks(F, D))
     done = np.zeros(N, dtype=bool)
     infeasible = np.zeros(N, dtype=bool)
@@ -798,33 +862,36 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    Dn, Do, Dt = D.n[None], D.o[None], D.t[None]
-    muc = mu[..., None]
+    nT, oT, tT = (np.ascontiguousarray(q.T) for q in (D.n, D.o, D.t))  # (3, m)
+    mu2 = 2 * mu
+    spinT = None if spin is None else spin.T  # (m, 1)
 
     def flush(sel):
         o = orig[sel]
         out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
-        out_tau[o], out_e[o], out_x[o], out_conv[o] = tau[sel], e[sel], x[sel], converged[sel]
+        out_tau[o], out_e[o], out_conv[o] = tau[sel], e[sel], converged[sel]
+        out_x[o, :, 0], out_x[o, :, 1] = x1[sel], x2[sel]
         out_shift[o] = F.shift[sel]
 
     def rehess(sel):
-        new = _hess_blocks(F.subset(np.flatnonzero(sel)), D)
-        for h, hn in zip(HB, new):
+        # gamma -> 0 (phase 2): the only entries of the constant Hessians that depend on gamma are those of
+        # theta (index 3) in grad a (so in Hs and GaGa), which become 0
+        for h, cols in zip(HB, _THETA_COLS):
             if h is not None:
-                h[sel] = hn
+                for c in cols:
+                    h[sel, :, c] = 0.0
 
     it = 0
     while not done.all() and it < max_iter:
         it += 1
-        if done.mean() > 0.3:  # compact: work on the unfinished problems only
+        if np.count_nonzero(done) / N > 0.3:  # compact: work on the unfinished problems only
             flush(done)
             k = np.flatnonzero(~done)
-            orig, e, th, x, tau, phase = orig[k], e[k], th[k], x[k], tau[k], phase[k]
+            orig, e, th, x1, x2, tau, phase = orig[k], e[k], th[k], x1[k], x2[k], tau[k], phase[k]
             done, infeasible, converged = done[k], infeasible[k], converged[k]
             HB = [None if h is None else h[k] for h in HB]
             F = F.subset(k)
             N = len(orig)
-        x1, x2 = x[..., 0], x[..., 1]
         a = F.a0 + e @ n_ + F.ax1 * x1 + F.ax2 * x2 - (F.gamma * th - F.shift)[:, None]
         y0 = F.y00 + mu * (e @ o_) - F.k * x2
         y1 = F.y01 + mu * (e @ t_) + F.k * x1
@@ -833,7 +900,9 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         inv = 1.0 / s
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
-        U[..., 0:3] = 2 * a[..., None] * Dn - 2 * muc * (y0[..., None] * Do + y1[..., None] * Dt)
+        a2 = 2 * a
+        for j in range(3):
+            U[..., j] = a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])
         U[..., 3] = -2 * a * F.gamma[:, None]
         U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
         U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
@@ -844,7 +913,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             lp = np.where(spin, a + F.lin, 1.0)
             w1 = np.where(spin, 1.0 / lm + 1.0 / lp, 0.0)
             w2 = np.where(spin, 1.0 / lm**2 + 1.0 / lp**2, 0.0)
-            gl[..., 0:3] -= w1[..., None] * Dn
+            gl[..., 0:3] -= w1[..., None] * D.n[None]
             gl[..., 3] += w1 * F.gamma[:, None]
             gl[..., 4] -= w1 * F.ax1
             gl[..., 5] -= w1 * F.ax2
@@ -882,7 +951,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
-        S[:, 0:3, 0:3] += 2 * np.eye(3) / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
+        S[:, 0:3, 0:3] += _TWO_EYE3 / se[:, None, None] + 4 * e[:, :, None] * e[:, None, :] / (se * se)[:, None, None]
         det = h00 * h11 - h01 * h01
         i00, i01, i11 = h11 / det, -h01 / det, h00 / det
         HI0 = Hg0 * i00[..., None] + Hg1 * i01[..., None]  # (Hgx Hxx^-1) columns
@@ -915,60 +984,83 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         e1 = -2 * (e * de).sum(1)
         e2 = -(de * de).sum(1)
 
-        def barrier(al):  # al (K, N): K trial lengths at once
-            A = al[..., None]
-            sc = s + A * (c1 + A * c2)
-            aa = a + A * da
-            sbb = sb + A * (b1 + A * b2)
-            see = se + al * (e1 + al * e2)
+        # contact-major (m, N) copies of the per-contact coefficients: the trials are (K, m, N), whose sums
+        # over the contacts add contiguous rows (in the order of numpy's sum over a last axis: _sum_contacts)
+        lineT = [np.ascontiguousarray(q.T) for q in ((s, c1, c2, a, da, sb, b1, b2) if spin is None else
+                                                      (s, c1, c2, a, da, sb, b1, b2, F.lin))]
+        line = (se, e1, e2, targ, dtg, th, dth, tau, F.sigma)
+
+        def barrier(al, idx=None):  # al (K, N): K trial lengths at once (of the problems idx, default all)
+            if idx is None:
+                qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = lineT, line
+            else:
+                qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = [q[:, idx] for q in lineT], [q[idx] for q in line]
+            s_, c1_, c2_, a_, da_, sb_, b1_, b2_ = qT[:8]
+            A = al[:, None, :]
+            sc = s_ + A * (c1_ + A * c2_)
+            aa = a_ + A * da_
+            sbb = sb_ + A * (b1_ + A * b2_)
+            see = se_ + al * (e1_ + al * e2_)
             with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
-                f = -np.log(sc).sum(-1) - np.log(sbb).sum(-1)
+                f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
                 f -= np.log(see)
                 if spin is not None:
-                    f -= np.where(spin, np.log(aa - F.lin) + np.log(aa + F.lin), 0.0).sum(-1)
-            ok = (f < np.inf) & (aa > 0).all(-1) & (targ + al * dtg > 0)
-            return np.where(ok, f + F.sigma * (th + al * dth) / tau, np.inf)
+                    lin_ = qT[8]
+                    f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
+            ok = (f < np.inf) & (aa > 0).all(1) & (tg_ + al * dtg_ > 0)
+            return np.where(ok, f + sig_ * (th_ + al * dth_) / tau_, np.inf)
 
-        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active)
+        # barrier(0) from the current arguments (the same values: each trial argument at 0 is exact)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
+            f0 -= np.log(se)
+            if spin is not None:
+                f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
+        f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
-        x = x + alpha[:, None, None] * np.stack([dx1, dx2], axis=-1)
-        # phase 1 -> 2 as soon as w > 0
-        sw = active & (phase == 1) & (th > 0)
-        if sw.any():
+        x1 = x1 + alpha[:, None] * dx1
+        x2 = x2 + alpha[:, None] * dx2
+        # phase 1 -> 2 as soon as w > 0 (the phase-1 tests only while a problem is in phase 1)
+        sw = active & (phase == 1) & (th > 0) if (phase == 1).any() else None
+        if sw is not None and sw.any():
             phase[sw] = 2
             F.gamma[sw], F.beta[sw], F.T[sw], F.sigma[sw] = 0.0, 1.0, 0.0, 1.0
-            t0 = np.hypot(x[sw, :, 0], x[sw, :, 1]).max(1)
+            t0 = np.hypot(x1[sw], x2[sw]).max(1)
             th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[sw] = np.maximum(th[sw], 1e-3) / nu
             dec[sw] = np.inf
             rehess(sw)
         cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
-        p1 = cen & (phase == 1)
-        # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
-        # that must sit on the rotation axis, delta_i = 0).  Relax zeta_i >= 0 to zeta_i >= -shift
-        # (shift <= 3 nu tau_stall) and continue with phase 2 from the current point
-        deg = p1 & (tau < tau_stall) & (th <= 0) & (th + 2 * nu * tau >= 0)
-        if deg.any():
-            phase[deg] = 2
-            F.shift[deg] = -th[deg] + nu * tau[deg]
-            F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
-            t0 = np.hypot(x[deg, :, 0], x[deg, :, 1]).max(1)
-            th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
-            tau[deg] = np.maximum(th[deg], 1e-3) / nu
-            rehess(deg)
-            cen &= ~deg
-            p1 &= ~deg
-        inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
-        infeasible |= inf_now
-        done |= inf_now
+        if (phase == 1).any():
+            p1 = cen & (phase == 1)
+            # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
+            # that must sit on the rotation axis, delta_i = 0).  Relax zeta_i >= 0 to zeta_i >= -shift
+            # (shift <= 3 nu tau_stall) and continue with phase 2 from the current point
+            deg = p1 & (tau < tau_stall) & (th <= 0) & (th + 2 * nu * tau >= 0)
+            if deg.any():
+                phase[deg] = 2
+                F.shift[deg] = -th[deg] + nu * tau[deg]
+                F.gamma[deg], F.beta[deg], F.T[deg], F.sigma[deg] = 0.0, 1.0, 0.0, 1.0
+                t0 = np.hypot(x1[deg], x2[deg]).max(1)
+                th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
+                tau[deg] = np.maximum(th[deg], 1e-3) / nu
+                rehess(deg)
+                cen &= ~deg
+                p1 &= ~deg
+            inf_now = p1 & ((th + 2 * nu * tau < 0) | (tau < 1e-14))
+            infeasible |= inf_now
+            done |= inf_now
+            converged |= inf_now
         p2 = cen & (phase == 2)
         fin = p2 & (tau <= tau_min)
         done |= fin
-        converged |= fin | inf_now
+        converged |= fin
         more = cen & ~done
-        tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
+        if more.any():
+            tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
     flush(np.ones(N, dtype=bool))
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
@@ -1153,6 +1245,22 @@ def _solve_where(D: StructuralData, P: np.ndarray, todo: np.ndarray, cap: float,
 
 
 def _neighbour_minima(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
+    """Indices of the finite ``v`` at unit points ``P`` (N, 3) that are at most ``v`` at each of their ``k``
+    nearest points (the largest ``P_i . P_j``).  Only the rows of finite points are formed, and the
+    ``k + 1`` largest of a row (the point itself among them: it does not change the minimum) are found by
+    a partition instead of a full sort: the same sets as :func:`_neighbour_minima_sorted` except at exact
+    ties of the ``k``-th and ``k+1``-th distances (tests/test_structural_search_speed.py)."""
+    fin = np.flatnonzero(np.isfinite(v))
+    if fin.size == 0:
+        return fin
+    k1 = min(k + 1, len(P))
+    nb = np.argpartition(-(P[fin] @ P.T), k1 - 1, axis=1)[:, :k1]
+    vv = np.where(np.isfinite(v), v, np.inf)
+    return fin[v[fin] <= vv[nb].min(axis=1)]
+
+
+def _neighbour_minima_sorted(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray:
+    """The reference form of :func:`_neighbour_minima` (a full argsort of every row)."""
     fin = np.isfinite(v)
     C = P @ P.T
     nb = np.argsort(-C, axis=1)[:, 1 : k + 1]
