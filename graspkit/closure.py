@@ -225,13 +225,13 @@ def _adapted_inner_polytope(terms: WrenchTerms, pts: np.ndarray, tol: float, rto
     return hull, joggled, normals, offsets, inner, status
 
 
-def _polish(terms: WrenchTerms, starts: list[np.ndarray]) -> tuple[np.ndarray, float]:
+def _polish(terms: WrenchTerms, starts: list[np.ndarray], follow: str = "predict") -> tuple[np.ndarray, float]:
     """The best local maximum from ``starts``; a later start replaces an earlier one only when it is
     higher by more than ``POLISH_TIE * scale`` (symmetric grasps have distinct maxima of equal value,
     and which of them wins must not depend on rounding)."""
     best_u, best = None, -np.inf
     for u0 in starts:
-        u, val = maximize_on_sphere(terms, u0, follow="predict")
+        u, val = maximize_on_sphere(terms, u0, follow=follow)
         if best_u is None or val > best + POLISH_TIE * terms.scale:
             best_u, best = u, val
     assert best_u is not None
@@ -250,6 +250,7 @@ def force_closure(
     bracket_rtol: float = 0.05,
     max_refinements: int = 60,
     marginal_tol: float = 1e-9,
+    _follow: str = "predict",  # the polish's barrier path (graspkit._barrier.maximize_on_sphere): private
 ) -> ClosureResult:
     """Exact force-closure test and its quality :math:`\\zeta^*` (paper 003, Theorem 3, Algorithm 1).
 
@@ -357,7 +358,7 @@ def force_closure(
         if res is not None:
             return res
     if hull is None:  # pragma: no cover - full rank grasps always have a full-dimensional K
-        u, val = _polish(terms, extra or list(_random_units(rng, 4, w)))
+        u, val = _polish(terms, extra or list(_random_units(rng, 4, w)), _follow)
         return result(u, val, max(val, 0.0), "polish")
 
     # a joggled hull is inner only up to the joggle: widen the bound by far more than it
@@ -373,7 +374,7 @@ def force_closure(
     order = hopeful[np.argsort(-exact_vals[hopeful])]
     chosen = _distinct_directions(normals, order, max_polish, min_angle=0.05)
     starts = [-normals[f] for f in chosen] + extra
-    u, val = _polish(terms, starts)
+    u, val = _polish(terms, starts, _follow)
     if best_seen > val:  # pragma: no cover - polishing never loses, kept as a safeguard
         f = int(np.argmax(exact_vals))
         u, val = -normals[f], best_seen

@@ -849,6 +849,17 @@ def _check_rho(rho: Any, rho_U: float) -> float:
     return float(rho)
 
 
+def _nominal_closure(P: _Problem):
+    """The force-closure test of the nominal grasp (``P.grasp`` is already reduced), with the polytope
+    starts alone and the strictly centred barrier path of its polish (``follow="strict"``): its motion
+    is Algorithm 1's nominal seed.  The faster predictor path of :func:`graspkit.closure.force_closure`
+    reaches the same maximum, but its motion differs by ~1e-9 along a flat maximum, and Algorithm 1's
+    SQP is that sensitive to a seed: on seeded grasp 78 at rho = 1.5 a lane then reaches a lower point
+    before it is dropped, no joint solve follows, and zeta* falls from -0.0666076 (the stronger
+    search's value) to -0.0678167; the strict path keeps the seeds Algorithm 1 was validated with
+    (bench/check_alg1_global.py) at ~3 ms more."""
+    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, _follow="strict")
+
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
     when no rotation is consistent below the cap), cached per cap in ``P.seeds``.
@@ -1089,7 +1100,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if "nominal" not in P.seeds:
         # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
         # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
-        P.seeds["nominal"] = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0).motion[None]
+        P.seeds["nominal"] = _nominal_closure(P).motion[None]
     # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update)
     extra = None if rho == 0.0 else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
     _SEED_CACHE[key] = dict(P.seeds)
@@ -1564,7 +1575,7 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     if cont is None or not cont.known_force_closure or zkw is not None:
         # the nominal grasp (P.grasp is already reduced); the verdict is certified by its bracket, the
         # extra random local searches only matter for the value of zeta*(0)
-        fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+        fc0 = _nominal_closure(P)
         if cont is not None:
             cont.nominal_force_closure = bool(fc0.force_closure)
         if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
@@ -1655,7 +1666,7 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
     from . import _rho_s_curved as cv
 
     rho_U = rho_upper(P.regions)
-    fc0 = force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0)
+    fc0 = _nominal_closure(P)
     # the nominal seed of Algorithm 1 (the check below) is this same solve's motion (see _zeta)
     P.seeds.setdefault("nominal", fc0.motion[None])
     if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)

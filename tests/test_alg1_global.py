@@ -60,3 +60,25 @@ def test_n_polish_must_be_a_positive_integer(bad):
 
     with pytest.raises(SpecError, match="n_polish"):
         zeta_star(seeded_planar_face_grasp(3), 1.0, n_polish=bad)
+
+
+def test_nominal_seed_on_the_validated_path_reaches_grasp_78():
+    # grasp 78 at rho 1.5 (bench/check_alg1_global.py --grasps 60-99): with the nominal seed of force_closure's
+    # faster predictor path (its motion 2.4e-9 from the strictly centred path's, the same flat maximum) a lane
+    # reached a lower point before it was dropped and zeta_star returned -0.0678167; the seed of the strict
+    # path (graspkit.robustness._nominal_closure) reaches the stronger search's maximum
+    from graspkit import robustness as R
+    from graspkit.closure import force_closure
+
+    g = seeded_planar_face_grasp(78)
+    grasp, regs = R._resolve(g)
+    P = R._problem(grasp, regs, 1.0, 1.5)
+    fast = force_closure(R._grasp_at(P, P.r0), 1.0, random_starts=0)
+    seed = R._nominal_closure(P)
+    assert seed.zeta_star == pytest.approx(fast.zeta_star, abs=1e-12)  # the same maximum
+    assert 1e-10 < np.linalg.norm(seed.motion - fast.motion) < 1e-7
+    strong, _ = strong_planar_zeta_star(g, 1.5)
+    assert strong == pytest.approx(-0.0666076, abs=1e-6)
+    res = zeta_star(g, 1.5)
+    assert res.zeta_star >= strong - 1e-9
+    assert attained_zeta(g, res.motion, res.worst_contacts).min() == pytest.approx(res.zeta_star, abs=1e-9)

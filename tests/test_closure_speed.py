@@ -53,9 +53,9 @@ def polish_starts(grasp: Grasp, kappa: float, n_random: int, seed: int):
     starts = []
     orig = closure._polish
 
-    def spy(tm, st):
+    def spy(tm, st, *rest):
         starts.extend(np.array(s) for s in st)
-        return orig(tm, st)
+        return orig(tm, st, *rest)
 
     closure._polish = spy
     try:
