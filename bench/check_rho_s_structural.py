@@ -32,7 +32,8 @@ Measured (2cc4ebd-19b4ce8, the checked value only, grasps 0-599 at kappa 1 and 2
 graspkit.robustness._planar_check_fallback: 234 0.9733 -> 0.7255513 (three hard contacts on the rotation axis;
 the search alone 2.044 at 1000 and at 5000 samples), 415 4.6004 -> 3.5784, 445 unchanged (certified >= 3.2299),
 at 13-37 s each.  Default value against ``certify=1e-3`` on grasps 0-99 at kappa 1 (42 with rho^s > 0): equal
-to 1e-6 on all (bracket closed on 39; on grasps 7, 68, 80 the budget of 60,000 SOCPs left it 0.1-0.6 % wide).
+to 1e-6 on all (bracket closed on 39; on grasps 7, 68, 80 the budget of 60,000 SOCPs left it 0.1-0.6 % wide);
+at kappa 2 (23 with rho^s > 0) equal on all, bracket closed on 22.
 300 samples against 1000 (checked): equal to 1e-7 on 599 of 600 cases of grasps 0-299, and 234 is equal with the
 fallback; on grasps 300-599, 445 at kappa 1 is 6.9e-5 higher, 5 more cases take the fallbacks (Brent's method,
 the branch and bound), and the total CPU is 9 % higher although the median case is 1.26x faster: the default
