@@ -857,8 +857,9 @@ def _nominal_closure(P: _Problem):
     SQP is that sensitive to a seed: on seeded grasp 78 at rho = 1.5 a lane then reaches a lower point
     before it is dropped, no joint solve follows, and zeta* falls from -0.0666076 (the stronger
     search's value) to -0.0678167; the strict path keeps the seeds Algorithm 1 was validated with
-    (bench/check_alg1_global.py) at ~3 ms more."""
+    (bench/check_alg1_global.py), at 2-3 ms more on the wedge."""
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, _follow="strict")
+
 
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
@@ -1339,9 +1340,10 @@ class RhoSResult:
         Curved method: the contacts at rest (:math:`\delta_i = 0`, on the rotation axis) in the
         mode that gave ``rho_s``.
     lower_bound : float
-        Structural method with ``certify`` (or after a failed check, at a relative gap of 1e-2): a certified lower bound of :math:`\rho^s` (the branch and
-        bound of :mod:`graspkit._rho_s_bound`: every rotation direction is covered by a cap whose
-        relaxed convex problem, checked by a dual point, is at least this); the grasp tolerates every
+        Structural method with ``certify`` (or after a failed check, at a relative gap of 1e-2): a
+        certified lower bound of :math:`\rho^s` (the branch and bound of :mod:`graspkit._rho_s_bound`:
+        every rotation direction is covered by a cap whose relaxed convex problem, checked by a dual
+        point, is at least this); the grasp tolerates every
         placement within ``lower_bound``.  ``nan`` when not computed.
     certified : bool
         ``certify`` reached its relative tolerance: ``rho_s - lower_bound <= certify * rho_s``
@@ -1511,6 +1513,7 @@ def _polish_on_axis(D: Any, cap: float, tau_min: float, point: tuple) -> tuple:
         return point
     return float(val[0] * D.L), E[0] * D.L - np.cross(ph, D.c), ph, X[0] * D.L, float(gp[0] * D.L)
 
+
 def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_min: float, budget: int,
                            zkw: dict[str, Any], nominal: np.ndarray, zero_rtol: float, point: tuple, note: str):
     r"""The planar check failed: Algorithm 1 finds a consistent motion below the search's value ``point[0]``
@@ -1538,10 +1541,12 @@ def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_mi
     z = _planar_check(P, (1.0 - _CURVED_CHECK) * value, zkw, nominal, u0 / np.linalg.norm(u0))
     check_zeta = z.zeta_star / P.scale
     checked = bool(z.zeta_star < -zero_rtol * P.scale)
-    note = (f"{note}; the branch and bound of certify (rtol {_CHECK_FALLBACK_RTOL:g}) replaced the search's "
-            f"{found:.10g} by {value:.10g} (certified >= {lower:.10g})"
-            + ("" if checked else "; Algorithm 1 still finds a consistent motion below it"))
+    done = (f"replaced the search's {found:.10g} by {value:.10g}" if value < found else
+            f"found nothing below the search's {found:.10g}")
+    note = (f"{note}; the branch and bound of certify (rtol {_CHECK_FALLBACK_RTOL:g}) {done} "
+            f"(certified >= {lower:.10g})" + ("" if checked else "; Algorithm 1 still finds a consistent motion below it"))
     return value, eps, phi, x, gap, lower, certified, note, solves, checked, check_zeta
+
 
 def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples: int, n_local: int,
                       certify: float | None = None, certify_budget: int = 50_000,
