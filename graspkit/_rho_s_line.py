@@ -30,13 +30,7 @@ import numpy as np
 
 from . import _rho_s_structural as st
 
-__all__ = ["axis_set", "polish_line"]
-
-
-def axis_set(D: st.StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, tol: float = 1e-6) -> np.ndarray:
-    """The hard contacts whose motion ``delta_i`` vanishes (``< tol``, scaled frame) at the point
-    ``(eps, phi, x)`` (centroid translation, unit rotation, offsets (m, 2)): (m,) bool."""
-    return st._axis_hits(D, phi, eps, x, tol)
+__all__ = ["polish_line"]
 
 
 def polish_line(D: st.StructuralData, S: np.ndarray, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, *,

@@ -1504,7 +1504,7 @@ def _polish_on_axis(D: Any, cap: float, tau_min: float, point: tuple) -> tuple:
 
     value, eps, phi, x, gap = point
     e, xs = (eps + np.cross(phi, D.c)) / D.L, x / D.L
-    S = ln.axis_set(D, phi, e, xs)
+    S = st._axis_hits(D, phi, e, xs)  # the hard contacts on the rotation axis
     if S.sum() < 2:
         return point
     ph, _ = ln.polish_line(D, S, phi, e, xs)
