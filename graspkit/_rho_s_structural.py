@@ -701,13 +701,18 @@ class _Batch:
         dec = -(gtot * dg).sum(1) - (gx * dx).sum(axis=(1, 2))
         return dg, dx, dec
 
-    def step(self, g, x, tau, active):
-        """One damped Newton step for the active problems; returns (g, x, decrement^2)."""
+    def step(self, g, x, tau, active, scale=None):
+        """One damped Newton step for the active problems; returns (g, x, decrement^2).  ``scale`` (N,):
+        factors of the Newton directions (the predictor of :func:`refine`)."""
         P0 = self._parts(g, x)
         dg, dx, dec = self.newton(g, x, tau, P0)
         dg[~active] = 0.0
         dx[~active] = 0.0
         decpos = np.maximum(dec, 0.0)
+        if scale is not None:
+            dg *= scale[:, None]
+            dx *= scale[:, None, None]
+            decpos = decpos * scale
         if self.joint:  # keep the rotation chart local
             w_ = dg[:, 3:5]
             nw = np.sqrt((w_ * w_).sum(1))  # = np.linalg.norm(w_, axis=1), without its overhead
@@ -1106,7 +1111,7 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
 def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float = 1e-11, tau_factor: float = 30.0,
            center_tol: float = 1.0, final_tol: float = 1.0, max_iter: int = 200, tau_start: float = 1.0,
            trust: float = 0.3, prune_rtol: float = -1e-9, stage_limit: int = 30,
-           travel_rtol: float = 0.05):
+           travel_rtol: float = 0.05, predict: bool = True):
     """Joint local solve over (epsilon, phi, t, x) from the phase-2 solutions ``idx`` of ``sol``.
 
     A candidate is abandoned once its current (attained) ``t``, less its barrier allowance
@@ -1118,7 +1123,14 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     every stage (one that moved on after ``stage_limit`` steps without centring is not counted: on
     the degenerate minima of grasps 17 and 23 the joint solve creeps towards a point it cannot
     attain, and may still reach ``tau_min``), their ``t`` (K,), the warm start ``(eps, t, x, tau)`` for :func:`solve_v` at those directions,
-    and the number of Newton iterations."""
+    and the number of Newton iterations.
+
+    ``predict``: the first Newton step of each stage after the first is scaled by ``tau_new / tau_old``
+    (``1 / tau_factor``), the tangent of the central path ``z(tau) ~ z* + c tau`` there (the plain
+    Newton step at the new weight is ``tau_factor`` times longer and the line search cuts it).  On the
+    wedge 18 Newton steps instead of 22, the same minimum; on seeded grasps 0-299 at kappa 1 and 2 the same
+    values to 7.7e-9 (relative, within the barrier gaps), and grasp 199 at kappa 2 (one BLAS thread) now
+    converges instead of falling back to Brent's method (tests/test_refine_predictor.py)."""
     phi0 = sol.phi[idx]
     K = len(idx)
     bt = _Batch(D, phi0, joint=True)
@@ -1135,10 +1147,13 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
     finished = np.zeros(K, dtype=bool)
     stage_its = np.zeros(K, dtype=int)
     forced = np.zeros(K, dtype=bool)  # a stage left uncentred (stage_limit): not a converged local solve
+    pred = np.ones(K) if predict else None
     it = 0
     while not done.all() and it < max_iter:
         it += 1
-        g, x, dec = bt.step(g, x, tau, ~done)
+        g, x, dec = bt.step(g, x, tau, ~done, pred)
+        if predict:
+            pred[:] = 1.0
         stage_its += 1
         cen = ~done & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
         stuck = ~done & ~cen & (stage_its > stage_limit)
@@ -1170,7 +1185,10 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
             g[more, 0:3] /= nrm[:, None]
             bt.shift[more] /= nrm
             g[more, 3:5] = 0.0
-            tau[more] = np.maximum(tau[more] / tau_factor, tau_min)
+            new = np.maximum(tau[more] / tau_factor, tau_min)
+            if predict:
+                pred[more] = new / tau[more]
+            tau[more] = new
             stage_its[more] = 0
     phi = bt._phi(g)
     nrm = np.linalg.norm(phi, axis=1)
