@@ -835,7 +835,7 @@ TAU_STALL = 1e-10
 
 
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
-                 tau_stall=TAU_STALL):
+                 tau_stall=TAU_STALL, stage_limit=None):
     N, m = len(phi), D.m
     F = _Fixed(D, phi)
     nu = D.nu
@@ -862,6 +862,8 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     done = np.zeros(N, dtype=bool)
     infeasible = np.zeros(N, dtype=bool)
     converged = np.zeros(N, dtype=bool)
+    stage_its = np.zeros(N, dtype=int)  # Newton steps in the current barrier stage
+    forced = np.zeros(N, dtype=bool)  # a phase-2 stage left uncentred after stage_limit steps
     out_v, out_tau = np.full(N, np.inf), np.ones(N)
     out_e, out_x = np.zeros((N, 3)), np.zeros((N, m, 2))
     out_conv = np.zeros(N, dtype=bool)
@@ -874,7 +876,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     def flush(sel):
         o = orig[sel]
         out_v[o] = np.where(infeasible[sel] | (phase[sel] == 1), np.inf, th[sel])
-        out_tau[o], out_e[o], out_conv[o] = tau[sel], e[sel], converged[sel]
+        out_tau[o], out_e[o], out_conv[o] = tau[sel], e[sel], converged[sel] & ~forced[sel]
         out_x[o, :, 0], out_x[o, :, 1] = x1[sel], x2[sel]
         out_shift[o] = F.shift[sel]
 
@@ -894,6 +896,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             k = np.flatnonzero(~done)
             orig, e, th, x1, x2, tau, phase = orig[k], e[k], th[k], x1[k], x2[k], tau[k], phase[k]
             done, infeasible, converged = done[k], infeasible[k], converged[k]
+            stage_its, forced = stage_its[k], forced[k]
             HB = [None if h is None else h[k] for h in HB]
             F = F.subset(k)
             N = len(orig)
@@ -1037,8 +1040,14 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             th[sw] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
             tau[sw] = np.maximum(th[sw], 1e-3) / nu
             dec[sw] = np.inf
+            stage_its[sw] = 0
             rehess(sw)
+        stage_its += 1
         cen = active & (dec <= np.where(tau <= tau_min, final_tol, center_tol))
+        if stage_limit is not None:
+            slow = active & ~cen & (phase == 2) & (stage_its > stage_limit)
+            forced |= slow
+            cen |= slow
         if (phase == 1).any():
             p1 = cen & (phase == 1)
             # w* = 0 within the barrier bound: feasible at most with an empty interior (e.g. a contact
@@ -1052,6 +1061,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
                 t0 = np.hypot(x1[deg], x2[deg]).max(1)
                 th[deg] = np.maximum(1.05 * t0, t0 + 1e-3 * cap)
                 tau[deg] = np.maximum(th[deg], 1e-3) / nu
+                stage_its[deg] = 0
                 rehess(deg)
                 cen &= ~deg
                 p1 &= ~deg
@@ -1066,6 +1076,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         more = cen & ~done
         if more.any():
             tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
+            stage_its[more] = 0
     flush(np.ones(N, dtype=bool))
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
@@ -1088,7 +1099,7 @@ class VSolution:
 
 def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 1e-12, tau_factor: float = 30.0,
             center_tol: float = 1.0, final_tol: float = 1e-9, max_iter: int = 400, tau0: float = 0.1,
-            warm=None) -> VSolution:
+            warm=None, stage_limit: int | None = None) -> VSolution:
     r"""v(phi) for the directions ``phi`` (N, 3), below the scaled cap ``cap`` (phases 1 and 2).
 
     ``tau_min`` is the final barrier weight (the bound on the error is ``gap = 2 nu tau_min``);
@@ -1099,13 +1110,20 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
     A problem whose phase 1 ends with :math:`w^* = 0` within the barrier bound at ``tau_stall``
     (feasible at most with an empty interior, e.g. when a contact must sit on the rotation axis) is
     solved relaxed, :math:`\zeta_i \ge -r` with ``r = relax <= 3 nu tau_stall``: its ``v`` is then that of
-    the relaxed problem (at most the true one)."""
+    the relaxed problem (at most the true one).
+
+    ``stage_limit``: a phase-2 stage not centred after this many Newton steps is taken as centred (the
+    problem moves on; at ``tau_min`` it finishes with ``converged = False`` and its attained value, whose
+    gap is then not the barrier bound).  For the coarse sample only (:func:`search`): some relaxed problems
+    crawl with full Newton steps at a constant decrement (seeded grasp 59: 277 iterations, 108 with 30;
+    tests/test_coarse_stage_limit.py)."""
     phi = np.asarray(phi, dtype=float)
     phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
     # boundary: its Newton terms divide by 0, and its step is discarded (``dg[done] = 0``)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm)
+        return _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm,
+                            stage_limit=stage_limit)
 
 
 def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float = 1e-11, tau_factor: float = 30.0,
@@ -1290,7 +1308,8 @@ def _neighbour_minima_sorted(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray
 def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: int = 48, n_local: int = 4, neighbours: int = 8,
            coarse_tau: float = 1e-4, tau_min: float = 1e-12, refine_iter: int = 200, coarse_iter: int = 400,
            tau0: float = 0.01, retry_tau: float = 1e-8, polish_starts: bool = True,
-           axis_slack: float = 0.25, seeds: np.ndarray | None = None) -> SearchResult:
+           axis_slack: float = 0.25, seeds: np.ndarray | None = None,
+           coarse_stage_limit: int | None = 30) -> SearchResult:
     """min over phi in S^2 of v(phi) below the scaled ``cap``: sample, refine the best local minima,
     re-solve the convex problem at the refined directions that can still be the best; then (unless
     ``polish_starts`` is False) the degenerate axis candidates and the polish of step 6 (module
@@ -1298,7 +1317,11 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
 
     ``seeds`` (K, 3): extra rotation directions, solved with the sample and always refined (besides the
     ``n_local`` best sample minima), e.g. the rotations of consistent motions found by Algorithm 1 (the
-    check of :func:`graspkit.robustness.rho_s`); with ``samples = circle_points = 0`` only they are."""
+    check of :func:`graspkit.robustness.rho_s`); with ``samples = circle_points = 0`` only they are.
+
+    ``coarse_stage_limit``: the ``stage_limit`` of the coarse :func:`solve_v` of the sample (``None``: none).
+    On seeded grasps 0-299 at kappa 1 and 2 the values of rho_s are bit for bit those without it, and the
+    search on grasps 0-29 is 1.22x faster."""
     seeds = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
     seeds = seeds[np.linalg.norm(seeds, axis=1) > 0]
     seeds = seeds / np.linalg.norm(seeds, axis=1, keepdims=True)
@@ -1315,7 +1338,8 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     # the friction screen: directions certainly infeasible below the cap, even relaxed as phase 1 may relax
     # a problem (zeta_i >= -3 nu tau_stall), keep their place among the neighbours with v = inf unsolved
     todo = friction_lower_bound(D, P, relax=3 * D.nu * TAU_STALL) <= cap * (1 + 1e-9)
-    coarse = _solve_where(D, P, todo, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0)
+    coarse = _solve_where(D, P, todo, cap, tau_min=coarse_tau, max_iter=coarse_iter, tau0=tau0,
+                          stage_limit=coarse_stage_limit)
     its = coarse.iterations
     solves = int(todo.sum())
     sampled = np.flatnonzero(~is_seed)
