@@ -8,8 +8,10 @@ Everything is measured in this one process; the baseline is the paper-style bise
 * rho^s by the structural direct method (``method="direct"``, barrier gap <= 4e-9, no bisection):
   value, error against the exact 2.5, time (best and median of --repeat runs), the ratio
   bisection / direct, ratio to the 100 ms target; without --quick, the bisection to 4e-9 (equal
-  accuracy: the issue's ">= 10x faster than bisection" is read there) and Brent's root finding on
-  zeta* (the former direct method) for reference;
+  accuracy: the issue's ">= 10x faster than bisection" is read there), timed in ``--equal-rounds``
+  alternating rounds against the direct method with a cold seed cache (CPU time: the ratio of the
+  bests and the median ratio of the rounds), and Brent's root finding on zeta* (the former direct
+  method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
   the 3 s target; and the same points as independent ``rho_s`` calls (no continuation across kappa),
   the time ratio and the largest value difference;
@@ -73,6 +75,8 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=40)
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="skip the equal-accuracy bisection and Brent")
+    ap.add_argument("--equal-rounds", type=int, default=5,
+                    help="alternating rounds of the direct method and the bisection to 4e-9 (default 5)")
     ap.add_argument("--baseline", help="a checkout whose graspkit Algorithm 1 is timed for comparison")
     ap.add_argument("--alg1-json", action="store_true", help=argparse.SUPPRESS)  # the baseline subprocess
     args = ap.parse_args()
@@ -122,9 +126,27 @@ def main() -> None:
     print(f"          agreement with the bisection: |direct - bisection| = {abs(d.rho_s - bis.rho_s):.1e} "
           f"(bisection tolerance 1e-4)")
     if not args.quick:
-        be, t_be, _, _ = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
-        print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs  {t_be:.3f} s   "
-              f"bisection/direct time ratio {t_be / t_d:.1f} (the issue's target at equal accuracy: >= 10)")
+        # alternating runs of both (a shared machine's load drifts), CPU time (one thread): best and median
+        # ratio, each run of the direct method with a cold seed cache (as a first call on a grasp)
+        def direct_cold():
+            getattr(robustness, "_SEED_CACHE", {}).clear()
+            return rho_s(gf, method="direct", upper=4.0)
+
+        cd_, cb_ = [], []
+        for k in range(args.equal_rounds):
+            for which in ((0, 1) if k % 2 == 0 else (1, 0)):
+                if which == 0:
+                    _, _, _, c = timed(direct_cold)
+                    cd_.append(c)
+                else:
+                    be, _, _, c = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
+                    cb_.append(c)
+        pair = [b_ / d_ for b_, d_ in zip(cb_, cd_)]
+        print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs; "
+              f"{args.equal_rounds} alternating rounds, cpu: bisection best {min(cb_):.3f} s (median "
+              f"{np.median(cb_):.3f}), direct (cold) best {min(cd_) * 1e3:.1f} ms (median {np.median(cd_) * 1e3:.1f})   "
+              f"bisection/direct ratio: of the bests {min(cb_) / min(cd_):.1f}, median of the rounds "
+              f"{np.median(pair):.1f} (range {min(pair):.1f}-{max(pair):.1f}; the issue's target at equal accuracy: >= 10)")
         br, t_br, _, _ = timed(lambda: rho_s(gf, method="brent", upper=4.0))
         print(f"brent     rho^s = {br.rho_s:.10f}  {br.evaluations} runs  {t_br:.3f} s   brent/direct {t_br / t_d:.1f}")
 
