@@ -4,11 +4,13 @@ A motion that is a pure rotation about a line through a moved hard contact leave
 (:math:`\delta_i = 0`, so :math:`\zeta_i = 0`, the apex of its cone).  When the cheapest consistent
 motion puts *k* >= 2 hard contacts on the axis, the line must meet all *k* of their discs; no strictly
 feasible point attains such a minimum, so the barrier search of :mod:`graspkit._rho_s_structural`
-does not see it (a needle in the space of rotation directions), and its step 6 only tries pairs
-(:func:`graspkit._rho_s_structural.pair_axis_starts`).  Seeded grasp 234 at kappa = 1
-(:func:`graspkit.testing.seeded_planar_face_grasp`, four hard contacts) is one: three of them on the
-axis at the certified :math:`\rho^s \in [0.7255506, 0.7255513]`, where the search returns 2.044 from
-1000 samples and still 2.044 from 5000.
+does not see it (a needle in the space of rotation directions); its step 6 tries pairs
+(:func:`graspkit._rho_s_structural.pair_axis_starts`) and, from sets of three or more whose nominal points
+are nearly collinear, the best-fit line (:func:`graspkit._rho_s_structural.line_axis_starts`, polished
+here).  Seeded grasp 234 at kappa = 1 (:func:`graspkit.testing.seeded_planar_face_grasp`, four hard
+contacts) is one: three of them on the axis at the certified :math:`\rho^s \in [0.7255506, 0.7255513]`,
+where the search without the set step returns 2.044 from 1000 samples and still 2.044 from 5000; with it,
+0.7255513043 (tests/test_rho_s_axis_triples.py).
 
 :func:`polish_line` is the local solve over those motions from a point near such a minimum (the branch
 and bound of :func:`graspkit._rho_s_bound.certify` gives one, see

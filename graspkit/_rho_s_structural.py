@@ -108,6 +108,20 @@ Search over the sphere
    value).  Measured (bench/bench_rho_s_bound.py --step6): the wedge about 1.1x (one pair, infeasible
    axis), random grasps of up to 5 hard contacts 1.1-1.6x the search without step 6.
 
+   (c) Then (``more_axis_starts``, the default), screened with the best value ``b`` so far: pairs whose axis
+   leans far from their chord (:func:`wide_pair_starts`: rings at 0.6 and 0.9 of the swing, polished by
+   :func:`polish_axis`), and three or more hard contacts on the axis (:func:`line_axis_starts`: the sets
+   whose nominal points a line can pass within ``b`` of, :func:`line_sets` (the smallest altitude of each
+   triple at most ``2 b``), started from their best-fit line and a ring round it, solved by ``axis_v``
+   with the set held, polished by :func:`graspkit._rho_s_line.polish_line`), each re-solved by
+   :func:`attained_v` with its set held and kept only when lower.  Their directions pass two closed-form
+   screens before any SOCP: the pair screen of :func:`pair_axis_starts` (for a set, over the swing cap of
+   its farthest pair) and :func:`held_axis_infeasible` (one contact row against one held contact's
+   disc).  Seeded grasp 234 at kappa 1 (three contacts on the axis): 2.044 -> 0.7255513043 (certified
+   [0.725550583, 0.725551306]); grasp 415 (a pair leaning 16 degrees): 4.6004175 -> 3.5784110316; both
+   were found before only by the branch and bound fallback of the caller's check.  On the wedge (two hard
+   contacts) the step costs its screens only (about 0.5 ms).
+
 Global optimality is not certified: the result is the best local minimum reached from the sample.
 Every returned value is an upper bound of :math:`\rho^s` attained by an explicit consistent motion
 and contact placement (checked by the caller).  Against a search 10 times denser (4000 + 240 per
@@ -138,7 +152,8 @@ from ._wrench_sets import _sphere_points
 
 __all__ = ["StructuralData", "structural_data", "solve_v", "search", "fibonacci_sphere", "SearchResult", "polish",
            "CurveContinuation",
-           "polish_axis", "pair_axis_starts", "attained_v"]
+           "polish_axis", "pair_axis_starts", "wide_pair_starts", "line_sets", "line_axis_starts",
+           "held_axis_infeasible", "attained_v"]
 
 E_BALL = 1e3
 
@@ -1272,11 +1287,12 @@ def _neighbour_minima_sorted(P: np.ndarray, v: np.ndarray, k: int) -> np.ndarray
 def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: int = 48, n_local: int = 4, neighbours: int = 8,
            coarse_tau: float = 1e-4, tau_min: float = 1e-12, refine_iter: int = 200, coarse_iter: int = 400,
            tau0: float = 0.01, retry_tau: float = 1e-8, polish_starts: bool = True,
-           axis_slack: float = 0.25, seeds: np.ndarray | None = None) -> SearchResult:
+           axis_slack: float = 0.25, seeds: np.ndarray | None = None, more_axis_starts: bool = True) -> SearchResult:
     """min over phi in S^2 of v(phi) below the scaled ``cap``: sample, refine the best local minima,
     re-solve the convex problem at the refined directions that can still be the best; then (unless
     ``polish_starts`` is False) the degenerate axis candidates and the polish of step 6 (module
-    docstring).
+    docstring; ``more_axis_starts=False`` leaves out its part (c), the leaning pairs and the sets of three or
+    more hard contacts on the axis).
 
     ``seeds`` (K, 3): extra rotation directions, solved with the sample and always refined (besides the
     ``n_local`` best sample minima), e.g. the rotations of consistent motions found by Algorithm 1 (the
@@ -1335,7 +1351,7 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     best = (float(final.v[j]), final.phi[j].copy(), final.eps[j], final.x[j], float(final.gap[j]),
             bool(finished[keep][j]), float(final.relax[j]))
     if polish_starts and np.isfinite(best[0]):
-        best, more, n_more = _polished(D, cap, best, tau_min, axis_slack)
+        best, more, n_more = _polished(D, cap, best, tau_min, axis_slack, more_axis_starts)
         solves += n_more
         cands = sorted(cands + [(p_, v_ * L) for p_, v_ in more], key=lambda c_: c_[1])
     v, phi, e, x, gap, refined, relax = best
@@ -1343,38 +1359,83 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     return SearchResult(float(v * L), phi.copy(), eps, x * L, float(gap * L), cands, solves, its, refined, relax)
 
 
-def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_slack: float):
+def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_slack: float,
+              more_axis_starts: bool = True):
     """Step 6 of :func:`search`: the degenerate axis candidates of :func:`pair_axis_starts` (those
     within ``axis_slack`` of the best value) polished by :func:`polish_axis`, and, when the best
     candidate's joint solve did not converge, a :func:`polish` of it; each polished direction is
-    re-solved by :func:`attained_v` (with the contacts found on the axis).  Returns the best of
-    ``best`` and the attained results (same tuple layout), the new ``(phi, v)`` candidates (scaled)
-    and the number of SOCPs."""
+    re-solved by :func:`attained_v` (with the contacts found on the axis).  Then (unless
+    ``more_axis_starts`` is False), screened with the best value so far, the pairs whose rotation axis
+    leans far from their chord (:func:`wide_pair_starts`, polished the same way) and three or more hard
+    contacts on the axis (:func:`_line_polished`).  Returns the best of ``best`` and the attained results
+    (same tuple layout), the new ``(phi, v)`` candidates (scaled) and the number of SOCPs."""
     starts, solves = pair_axis_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack))
     phis, axes, ok = [], [], []
+    tried = set()
     for v, p, e, x, S, sense in starts:
         if v <= best[0] * (1 + axis_slack):
             ph, conv = polish_axis(D, S, x, v, sense=sense)
             phis.append(ph)
             axes.append(S)
             ok.append(conv)
+            tried.add((*np.flatnonzero(S), sense))
     if not best[5]:
         ph, e, x, conv = polish(D, best[1], best[2], best[3], best[0])
         phis.append(ph)
         axes.append(_axis_hits(D, ph, e, x))
         ok.append(conv)
+    best, more, n = _best_attained(D, cap, tau_min, best, phis, axes, ok)
+    solves += n
+    if more_axis_starts:
+        starts, n = wide_pair_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack), skip=frozenset(tried))
+        solves += n
+        phis, axes, ok = [], [], []
+        for v, p, e, x, S, sense in starts:
+            if v <= best[0] * (1 + axis_slack):
+                ph, conv = polish_axis(D, S, x, v, sense=sense)
+                phis.append(ph)
+                axes.append(S)
+                ok.append(conv)
+        best, more2, n = _best_attained(D, cap, tau_min, best, phis, axes, ok)
+        best, more3, n3 = _line_polished(D, cap, best, tau_min, axis_slack)
+        more, solves = more + more2 + more3, solves + n + n3
+    return best, more, solves
+
+
+def _best_attained(D: StructuralData, cap: float, tau_min: float, best: tuple, phis: list, axes: list, ok: list):
+    """The polished directions ``phis`` re-solved by :func:`attained_v` with the hard contacts ``axes``
+    held on the axis: the best of ``best`` and them (the tuple layout of :func:`search`, ``refined`` from
+    ``ok``, whether the polish converged), the ``(phi, v)`` attained (scaled) and the number of SOCPs."""
     good = [k for k, p_ in enumerate(phis) if np.isfinite(p_).all()]
     if not good:
-        return best, [], solves
+        return best, [], 0
     P = np.array([phis[k] for k in good])
     axes, ok = [axes[k] for k in good], [ok[k] for k in good]
     val, E, X, gap = attained_v(D, P, cap, tau_min, np.array(axes))
-    solves += 2 * len(P)
     more = [(P[k].copy(), float(val[k])) for k in range(len(P)) if np.isfinite(val[k])]
     k = int(np.argmin(val))
     if val[k] < best[0]:
         best = (float(val[k]), P[k].copy(), E[k], X[k], float(gap[k]), ok[k], 0.0)
-    return best, more, solves
+    return best, more, 2 * len(P)
+
+
+def _line_polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_slack: float):
+    """Step 6 (c) of :func:`search`: the candidates of :func:`line_axis_starts` within ``axis_slack`` of the
+    best value, polished over the rotations about a line through their set
+    (:func:`graspkit._rho_s_line.polish_line`) and re-solved by :func:`attained_v` with the set held on
+    the axis; returns as :func:`_best_attained` (the SOCPs of the starts included)."""
+    from . import _rho_s_line as ln
+
+    starts, solves = line_axis_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack))
+    phis, axes, ok = [], [], []
+    for v, p, e, x, S, sense in starts:
+        if v <= best[0] * (1 + axis_slack):
+            ph, conv = ln.polish_line(D, S, p, e, x)
+            phis.append(ph)
+            axes.append(S)
+            ok.append(conv)
+    best, more, n = _best_attained(D, cap, tau_min, best, phis, axes, ok)
+    return best, more, solves + n
 
 
 # ----------------------------------------------------------------------------- polish and axis candidates
@@ -1558,3 +1619,179 @@ def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, se
                    options={"maxiter": max_iter, "ftol": 1e-14})
     phi = motion(res.x)[0]
     return phi / np.linalg.norm(phi), bool(res.success)
+
+
+def _set_widths(R: np.ndarray) -> np.ndarray:
+    r"""Twice the least radius of a cylinder round three points, for the triangles ``R`` (K, 3, 3): the
+    smallest altitude (twice the area over the longest side).  A line within ``b`` of all three
+    points exists only when it is at most ``2 b`` (a line's distances are at least those of its
+    projection on the plane orthogonal to it, and the width of a triangle inside a disc of radius
+    ``b`` is at most ``2 b``; the line in the triangle's plane midway across the smallest altitude attains
+    half of it)."""
+    e = np.stack([R[:, 1] - R[:, 2], R[:, 2] - R[:, 0], R[:, 0] - R[:, 1]], axis=1)
+    area2 = np.linalg.norm(_cross(e[:, 0], e[:, 1]), axis=1)
+    return area2 / np.linalg.norm(e, axis=2).max(1)
+
+
+def line_sets(D: StructuralData, b: float) -> list:
+    """The sets of three or more hard contacts (sorted index arrays) whose nominal points a line can pass
+    within ``b`` (scaled) of (:func:`_set_widths` of every triple of the set at most ``2 b``): the
+    contacts a rotation axis can meet where they are moved to, by at most ``b`` in their faces."""
+    from itertools import combinations
+
+    H = np.flatnonzero(_hard(D))
+    if len(H) < 3:
+        return []
+    tri = np.array(list(combinations(H, 3)))
+    fits = {tuple(t) for t in tri[_set_widths(D.R0[tri]) <= 2 * b]}
+    out, level = [], sorted(fits)
+    while level:
+        out += [np.array(s) for s in level]
+        grown = {s + (h,) for s in level for h in H[H > s[-1]]}
+        level = sorted(s for s in grown if all(t in fits for t in combinations(s, 3)))
+    return out
+
+
+def line_axis_starts(D: StructuralData, cap: float, best: float, ring: int = 8, start_gap: float = 1e-3,
+                     start_iter: int = 60, stop_at: float = np.inf):
+    r"""Degenerate candidates with three or more hard contacts on the rotation axis (:func:`line_sets`
+    with ``b = best``): for each set and sense of rotation, the best-fit line of its nominal points
+    (their principal direction, oriented along the chord of the set's farthest pair) and a ring of
+    ``ring`` directions round it, as :func:`pair_axis_starts` does, solved by ``axis_v`` with the whole set
+    held on the axis.  A set is skipped when the closed-form bound
+    :func:`graspkit._rho_s_bound.cap_screen` over the swing cap of its farthest pair exceeds ``best``
+    (every axis through the set passes through that pair's discs of radius ``best``), or when
+    :func:`friction_lower_bound` exceeds ``stop_at`` at every start direction.  Returns, like
+    :func:`pair_axis_starts`, the best attained ``(value, phi, eps, x, mask, sense)`` (scaled) of each set and
+    sense that has one, and the number of SOCPs."""
+    from . import _rho_s_bound as bd
+
+    out, solves = [], 0
+    for idx in line_sets(D, best):
+        R = D.R0[idx]
+        far = np.linalg.norm(R[:, None] - R[None], axis=2)
+        i, j = np.unravel_index(int(np.argmax(far)), far.shape)
+        i, j = min(i, j), max(i, j)
+        chord = R[i] - R[j]
+        nd = float(np.linalg.norm(chord))
+        d = np.linalg.svd(R - R.mean(0))[2][0]
+        d = d if d @ chord >= 0 else -d
+        swing = np.arcsin(min(1.0, 2 * best / nd))
+        S = np.zeros(D.m, dtype=bool)
+        S[idx] = True
+        for sense in (1.0, -1.0):
+            if 2 * best < nd and bd.cap_screen(D, sense * chord[None] / nd, np.array([2 * np.sin(swing / 2)]))[0] > best:
+                continue
+            p0 = sense * d
+            h = min(0.1, 0.5 * swing)
+            Bs = tangent_basis(p0[None])[0]
+            th = np.arange(ring) * (2 * np.pi / ring)
+            P = np.vstack([p0, p0 + h * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])])
+            P /= np.linalg.norm(P, axis=1, keepdims=True)
+            P = P[(friction_lower_bound(D, P) <= stop_at) & ~held_axis_infeasible(D, P, idx, min(stop_at, cap))]
+            if len(P) == 0:
+                continue
+            t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
+            solves += len(P)
+            fin = np.isfinite(t)
+            if fin.any():
+                z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
+                t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
+            k = int(np.argmin(t))
+            if np.isfinite(t[k]):
+                out.append((float(t[k]), P[k], e[k], x[k], S, sense))
+    return out, solves
+
+
+#: the rings of :func:`wide_pair_starts`: their angles from the chord (fractions of the swing) and the
+#: largest arc between neighbouring directions of a ring (radians)
+WIDE_RINGS = (0.6, 0.9)
+WIDE_SPACING = 0.2
+
+
+def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: float = 1e-3, start_iter: int = 60,
+                     stop_at: float = np.inf, skip: frozenset = frozenset()):
+    r"""Degenerate pair candidates far from the chord: :func:`pair_axis_starts` tries the chord of each pair of
+    hard contacts and a ring at most 0.1 round it, but a consistent rotation about a line through two moved
+    contacts may lean by up to the whole swing ``asin(2 b / |R0_i - R0_j|)`` (``b = best``; seeded grasp 415
+    at kappa 1: 16 degrees of a 22-degree swing, the axis infeasible below the cap within 0.25 of the
+    chord).  For each pair and sense not in ``skip`` (``(i, j, sense)``) and not excluded by the closed-form
+    bound of :func:`pair_axis_starts`, rings at the fractions ``WIDE_RINGS`` of the swing (directions at most
+    ``WIDE_SPACING`` apart), those whose :func:`friction_lower_bound` is at most ``stop_at`` solved by
+    ``axis_v`` with both held on the axis.  Returns as :func:`pair_axis_starts`."""
+    from . import _rho_s_bound as bd
+
+    H = np.flatnonzero(_hard(D))
+    out, solves = [], 0
+    for (i, j, sense) in ((H[a], H[b_], sg) for a in range(len(H)) for b_ in range(a + 1, len(H)) for sg in (1.0, -1.0)):
+        if (i, j, sense) in skip:
+            continue
+        d = D.R0[i] - D.R0[j]
+        nd = float(np.linalg.norm(d))
+        if nd < 1e-9:
+            continue
+        p0 = sense * d / nd
+        swing = np.arcsin(min(1.0, 2 * best / nd))
+        if 2 * best < nd and bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
+            continue
+        Bs = tangent_basis(p0[None])[0]
+        P = [p0 * np.cos(a) + np.sin(a) * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])
+             for a in swing * np.asarray(WIDE_RINGS)
+             for th in [np.arange(k) * (2 * np.pi / k) for k in [max(8, int(np.ceil(2 * np.pi * np.sin(a) / WIDE_SPACING)))]]]
+        P = np.vstack(P)
+        P = P[friction_lower_bound(D, P) <= stop_at]
+        b_stop = min(stop_at, cap)
+        P = P[~held_axis_infeasible(D, P, np.array([i, j]), b_stop)] if len(P) else P
+        if len(P) == 0:
+            continue
+        S = np.zeros(D.m, dtype=bool)
+        S[[i, j]] = True
+        t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
+        solves += len(P)
+        fin = np.isfinite(t)
+        if fin.any():
+            z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
+            t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
+        k = int(np.argmin(t))
+        if np.isfinite(t[k]):
+            out.append((float(t[k]), P[k], e[k], x[k], S, sense))
+    return out, solves
+
+
+#: the in-face directions of the rows of :func:`held_axis_infeasible` for each contact with friction
+HELD_ROW_SIDES = 8
+
+
+def held_axis_infeasible(D: StructuralData, P: np.ndarray, held: np.ndarray, b: float) -> np.ndarray:
+    r"""A closed-form screen of rotations about an axis that meets the contacts ``held`` (indices) where
+    they are moved to, by at most ``b`` (scaled), at the unit directions ``P`` (K, 3): True where no such
+    rotation has :math:`\|x_k\| \le b` and :math:`\zeta_k \ge 0` for all ``k``.
+
+    Such a motion is :math:`\delta_k = \varphi\times(R_{0k} + X_k - a)` with ``a`` on the axis, within ``b``
+    of each held :math:`R_{0i}` across it (:math:`|a - p_i| \le b`, ``p_i`` the projection of
+    :math:`R_{0i}` on the plane orthogonal to :math:`\varphi`).  Every model has
+    :math:`\zeta_k \le N^T\delta_k` for each row :math:`N = n_k - \mu_k(\xi_1o_k + \xi_2t_k)` (``|xi| = 1``
+    at ``HELD_ROW_SIDES`` angles, and ``xi = 0``), which needs
+    :math:`a^Tw \le N^T(\varphi\times R_{0k}) + b\,\|(w^To_k, w^Tt_k)\|`, :math:`w = N\times\varphi` (the offset
+    doing its best); it fails for every ``a`` of the disc round ``p_i`` when
+    :math:`p_i^Tw - b\|w\|` exceeds the right side.  One row and one held contact at a time: a necessary
+    condition only (seeded grasps 0-59: no direction with an attained :func:`graspkit._rho_s_bound.axis_v`
+    value at most ``b`` flagged)."""
+    th = 2 * np.pi * np.arange(HELD_ROW_SIDES) / HELD_ROW_SIDES
+    fric = np.flatnonzero(D.mu > 0)
+    k = np.concatenate([np.arange(D.m), np.repeat(fric, HELD_ROW_SIDES)])
+    c, s_ = np.tile(np.cos(th), len(fric)), np.tile(np.sin(th), len(fric))
+    mu = np.concatenate([np.zeros(D.m), D.mu[fric].repeat(HELD_ROW_SIDES)])
+    N = D.n[k] - mu[:, None] * (np.concatenate([np.zeros(D.m), c])[:, None] * D.o[k]
+                                + np.concatenate([np.zeros(D.m), s_])[:, None] * D.t[k])
+    free = ~np.isin(k, held)
+    N, k = N[free], k[free]
+    w = _cross(N[None], P[:, None, :])  # (K, J, 3)
+    rhs = (N[None] * _cross(P[:, None, :], D.R0[k][None])).sum(-1)
+    rhs = rhs + b * np.hypot((w * D.o[k][None]).sum(-1), (w * D.t[k][None]).sum(-1))
+    nw = np.linalg.norm(w, axis=-1)
+    out = np.zeros(len(P), dtype=bool)
+    for i in np.atleast_1d(held):
+        p = D.R0[i][None] - (P @ D.R0[i])[:, None] * P
+        out |= ((p[:, None, :] * w).sum(-1) - b * nw > rhs + 1e-12).any(1)
+    return out

@@ -8,6 +8,10 @@ value) finds marginal motions (zeta* = 0 to rounding: the rotation about such a 
 from their rotations reached 0.9733 and stopped; before the fallback that value was returned, with a note
 (Brent's method on Algorithm 1 gave 2.465, since zeta* is exactly 0 between the two radii).
 
+The search's own axis steps (graspkit._rho_s_structural.line_axis_starts, wide_pair_starts: step 6 (c)) now
+find this minimum themselves (tests/test_rho_s_axis_triples.py), so these tests run with them disabled
+(``search(..., more_axis_starts=False)``, the search before them): the fallback is what they exercise.
+
 Independent reference: graspkit._rho_s_bound.certify at rtol 1e-6 brackets the minimum in
 [0.725550583, 0.725551306] (195,097 SOCPs, 221 s of CPU: run once, not here;
 ``rho_s(g, 1.0, upper=10.0, certify=1e-6, certify_budget=400_000)``).
@@ -15,8 +19,12 @@ Independent reference: graspkit._rho_s_bound.certify at rtol 1e-6 brackets the m
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
+
+from graspkit import _rho_s_structural as st
 
 from graspkit._wrench_sets import wrench_terms
 from graspkit.robustness import rho_s
@@ -25,10 +33,17 @@ from graspkit.testing import attained_zeta, seeded_planar_face_grasp
 LOWER_1E6, UPPER_1E6 = 0.725550583, 0.725551306  # certify at rtol 1e-6 (module docstring)
 
 
+def _without_axis_steps(mp):
+    """The structural search without its step 6 (c) (the search these tests were written for)."""
+    mp.setattr(st, "search", functools.partial(st.search, more_axis_starts=False))
+
+
 @pytest.fixture(scope="module")
 def g234():
     g = seeded_planar_face_grasp(234)
-    return g, rho_s(g, 1.0, upper=10.0)
+    with pytest.MonkeyPatch.context() as mp:
+        _without_axis_steps(mp)
+        return g, rho_s(g, 1.0, upper=10.0)
 
 
 def test_value_within_the_certified_bracket(g234):
@@ -55,9 +70,10 @@ def test_returned_motion_is_consistent_and_rotates_about_three_contacts(g234):
     assert list(np.flatnonzero(still)) == [0, 1, 3]
 
 
-def test_certify_polishes_the_branch_and_bounds_point_on_the_axis():
+def test_certify_polishes_the_branch_and_bounds_point_on_the_axis(monkeypatch):
     # certify=1e-2 alone attained 0.7256481 (its best point, 1.3e-4 above the minimum); the local solve over
     # the rotations about the line through the three contacts on its axis lowers it to the fallback's value
+    _without_axis_steps(monkeypatch)
     g = seeded_planar_face_grasp(234)
     r = rho_s(g, 1.0, upper=10.0, certify=1e-2)
     assert r.certified
