@@ -1691,7 +1691,7 @@ def line_axis_starts(D: StructuralData, cap: float, best: float, ring: int = 8, 
             P = P[(friction_lower_bound(D, P) <= stop_at) & ~held_axis_infeasible(D, P, idx, min(stop_at, cap))]
             if len(P) == 0:
                 continue
-            t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
+            t, e, x = bd.axis_v(D, P, S, min(cap, stop_at), gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
             solves += len(P)
             fin = np.isfinite(t)
             if fin.any():
@@ -1746,7 +1746,7 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
             continue
         S = np.zeros(D.m, dtype=bool)
         S[[i, j]] = True
-        t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
+        t, e, x = bd.axis_v(D, P, S, min(cap, stop_at), gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
         solves += len(P)
         fin = np.isfinite(t)
         if fin.any():
@@ -1773,10 +1773,10 @@ def held_axis_infeasible(D: StructuralData, P: np.ndarray, held: np.ndarray, b: 
     :math:`\zeta_k \le N^T\delta_k` for each row :math:`N = n_k - \mu_k(\xi_1o_k + \xi_2t_k)` (``|xi| = 1``
     at ``HELD_ROW_SIDES`` angles, and ``xi = 0``), which needs
     :math:`a^Tw \le N^T(\varphi\times R_{0k}) + b\,\|(w^To_k, w^Tt_k)\|`, :math:`w = N\times\varphi` (the offset
-    doing its best); it fails for every ``a`` of the disc round ``p_i`` when
-    :math:`p_i^Tw - b\|w\|` exceeds the right side.  One row and one held contact at a time: a necessary
-    condition only (seeded grasps 0-59: no direction with an attained :func:`graspkit._rho_s_bound.axis_v`
-    value at most ``b`` flagged)."""
+    doing its best); it fails for every ``a`` within ``b`` of two held points when the least
+    :math:`a^Tw` over the intersection of their discs (:func:`_lens_min`; over the disc,
+    :math:`p_i^Tw - b\|w\|`, for one held contact) exceeds the right side, and for every ``a`` when the
+    discs do not meet.  One row and one pair of held contacts at a time: a necessary condition only."""
     th = 2 * np.pi * np.arange(HELD_ROW_SIDES) / HELD_ROW_SIDES
     fric = np.flatnonzero(D.mu > 0)
     k = np.concatenate([np.arange(D.m), np.repeat(fric, HELD_ROW_SIDES)])
@@ -1789,9 +1789,42 @@ def held_axis_infeasible(D: StructuralData, P: np.ndarray, held: np.ndarray, b: 
     w = _cross(N[None], P[:, None, :])  # (K, J, 3)
     rhs = (N[None] * _cross(P[:, None, :], D.R0[k][None])).sum(-1)
     rhs = rhs + b * np.hypot((w * D.o[k][None]).sum(-1), (w * D.t[k][None]).sum(-1))
-    nw = np.linalg.norm(w, axis=-1)
+    held = np.atleast_1d(held)
+    p = D.R0[held][None] - (P @ D.R0[held].T)[:, :, None] * P[:, None, :]  # (K, h, 3) held points across the axis
+    if len(held) == 1:
+        return (_disc_min(p[:, 0], w, b) > rhs + 1e-12).any(1)
     out = np.zeros(len(P), dtype=bool)
-    for i in np.atleast_1d(held):
-        p = D.R0[i][None] - (P @ D.R0[i])[:, None] * P
-        out |= ((p[:, None, :] * w).sum(-1) - b * nw > rhs + 1e-12).any(1)
+    for a in range(len(held)):
+        for c in range(a + 1, len(held)):
+            empty, low = _lens_min(p[:, a], p[:, c], P, w, b)
+            out |= empty | (low > rhs + 1e-12).any(1)
     return out
+
+
+def _disc_min(p: np.ndarray, w: np.ndarray, b: float) -> np.ndarray:
+    """min of ``a^T w`` (K, J) over the disc of centre ``p`` (K, 3) and radius ``b`` in the plane of ``w``."""
+    return (p[:, None, :] * w).sum(-1) - b * np.linalg.norm(w, axis=-1)
+
+
+def _lens_min(p: np.ndarray, q: np.ndarray, P: np.ndarray, w: np.ndarray, b: float):
+    """min of ``a^T w`` (K, J) over the intersection of the discs of radius ``b`` round ``p`` and ``q`` (K, 3)
+    in the planes orthogonal to ``P`` (K, 3), with ``w`` (K, J, 3) in them: a disc's own minimiser when it
+    lies in the other disc, else the lesser corner (where the circles cross); and where the discs do not
+    meet (K,) (``min`` is then ``inf``)."""
+    nw = np.linalg.norm(w, axis=-1, keepdims=True)
+    u = np.where(nw > 0, w / np.where(nw > 0, nw, 1.0), 0.0)
+    best = np.full(w.shape[:2], np.inf)
+    for c0, c1 in ((p, q), (q, p)):
+        arg = c0[:, None, :] - b * u
+        inside = np.linalg.norm(arg - c1[:, None, :], axis=-1) <= b * (1 + 1e-12)
+        best = np.where(inside, np.minimum(best, (arg * w).sum(-1)), best)
+    half = 0.5 * np.linalg.norm(p - q, axis=1)
+    empty = half > b
+    v = _cross(P, p - q)
+    v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
+    h = np.sqrt(np.maximum(b * b - half * half, 0.0))
+    mid = 0.5 * (p + q)
+    for sg in (1.0, -1.0):
+        corner = mid + sg * h[:, None] * v
+        best = np.minimum(best, (corner[:, None, :] * w).sum(-1))
+    return empty, np.where(empty[:, None], np.inf, best)
