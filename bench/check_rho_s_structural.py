@@ -34,6 +34,12 @@ the search alone 2.044 at 1000 and at 5000 samples), 415 4.6004 -> 3.5784, 445 u
 at 13-37 s each.  Default value against ``certify=1e-3`` on grasps 0-99 at kappa 1 (42 with rho^s > 0): equal
 to 1e-6 on all (bracket closed on 39; on grasps 7, 68, 80 the budget of 60,000 SOCPs left it 0.1-0.6 % wide);
 at kappa 2 (23 with rho^s > 0) equal on all, bracket closed on 22.
+The search's step 6 (c) (graspkit._rho_s_structural: pair axes leaning far from their chord, three or more
+hard contacts on the axis) answers all three itself, checked in one round: 234 0.7255513043 (1.5 s instead of
+13.8 s), 415 3.5784110316 (1.8 s instead of 30.3 s), 445 3.2545458781 (2.2 s instead of 20.5 s; below the
+search's 3.2545500730 that the fallback kept, above its certified 3.2299).  Every other value of grasps 0-199 at
+kappa 1 and 2 and 200-449 at kappa 1 is the same to 1.2e-9 (bit for bit but two pair-axis minima, 150 and 183
+at kappa 1, lower by 3e-10 and 1.1e-9).
 300 samples against 1000 (checked): equal to 1e-7 on 599 of 600 cases of grasps 0-299, and 234 is equal with the
 fallback; on grasps 300-599, 445 at kappa 1 is 6.9e-5 higher, 5 more cases take the fallbacks (Brent's method,
 the branch and bound), and the total CPU is 9 % higher although the median case is 1.26x faster: the default

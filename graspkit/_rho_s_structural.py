@@ -1660,8 +1660,9 @@ def line_axis_starts(D: StructuralData, cap: float, best: float, ring: int = 8, 
     ``ring`` directions round it, as :func:`pair_axis_starts` does, solved by ``axis_v`` with the whole set
     held on the axis.  A set is skipped when the closed-form bound
     :func:`graspkit._rho_s_bound.cap_screen` over the swing cap of its farthest pair exceeds ``best``
-    (every axis through the set passes through that pair's discs of radius ``best``), or when
-    :func:`friction_lower_bound` exceeds ``stop_at`` at every start direction.  Returns, like
+    (every axis through the set passes through that pair's discs of radius ``best``); of the start
+    directions only those that pass :func:`held_axis_infeasible` and :func:`friction_lower_bound` (at
+    ``stop_at``) are solved, below ``stop_at``.  Returns, like
     :func:`pair_axis_starts`, the best attained ``(value, phi, eps, x, mask, sense)`` (scaled) of each set and
     sense that has one, and the number of SOCPs."""
     from . import _rho_s_bound as bd
@@ -1717,8 +1718,9 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
     at kappa 1: 16 degrees of a 22-degree swing, the axis infeasible below the cap within 0.25 of the
     chord).  For each pair and sense not in ``skip`` (``(i, j, sense)``) and not excluded by the closed-form
     bound of :func:`pair_axis_starts`, rings at the fractions ``WIDE_RINGS`` of the swing (directions at most
-    ``WIDE_SPACING`` apart), those whose :func:`friction_lower_bound` is at most ``stop_at`` solved by
-    ``axis_v`` with both held on the axis.  Returns as :func:`pair_axis_starts`."""
+    ``WIDE_SPACING`` apart), those that pass :func:`held_axis_infeasible` and whose :func:`friction_lower_bound`
+    is at most ``stop_at`` solved by ``axis_v`` with both held on the axis, below ``stop_at`` (so that phase 1
+    proves the others infeasible).  Returns as :func:`pair_axis_starts`."""
     from . import _rho_s_bound as bd
 
     H = np.flatnonzero(_hard(D))
@@ -1739,9 +1741,8 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
              for a in swing * np.asarray(WIDE_RINGS)
              for th in [np.arange(k) * (2 * np.pi / k) for k in [max(8, int(np.ceil(2 * np.pi * np.sin(a) / WIDE_SPACING)))]]]
         P = np.vstack(P)
-        P = P[friction_lower_bound(D, P) <= stop_at]
-        b_stop = min(stop_at, cap)
-        P = P[~held_axis_infeasible(D, P, np.array([i, j]), b_stop)] if len(P) else P
+        P = P[~held_axis_infeasible(D, P, np.array([i, j]), min(stop_at, cap))]
+        P = P[friction_lower_bound(D, P) <= stop_at] if len(P) else P
         if len(P) == 0:
             continue
         S = np.zeros(D.m, dtype=bool)
