@@ -126,3 +126,35 @@ def test_grasp_415_pair_axis_leaning_far_from_its_chord():
     delta = r.motion[None, :3] + np.cross(r.motion[None, 3:], r.worst_contacts)
     still = np.linalg.norm(delta, axis=1) <= 1e-7 * np.linalg.norm(r.motion)
     assert list(np.flatnonzero(still)) == [0, 6]
+
+
+@pytest.mark.parametrize("index", [17, 415])
+def test_held_axis_screen_keeps_every_attained_axis(index):
+    # the closed-form screen of the axis steps against the SOCP it saves (graspkit._rho_s_bound.axis_v): no
+    # direction where a rotation about an axis through both moved contacts attains max ||x_i|| <= b is flagged
+    from graspkit import _rho_s_bound as bd
+
+    D, cap = _data(index)
+    H = np.flatnonzero(st._hard(D))
+    flagged = attained = 0
+    for a in range(len(H)):
+        for c in range(a + 1, len(H)):
+            i, j = H[a], H[c]
+            b = 0.3
+            d = D.R0[i] - D.R0[j]
+            nd = np.linalg.norm(d)
+            swing = np.arcsin(min(1.0, 2 * b / nd))
+            B = st.tangent_basis(d[None] / nd)[0]
+            th = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+            P = np.vstack([sg * d / nd * np.cos(al) + np.sin(al) * (np.cos(th)[:, None] * B[:, 0] + np.sin(th)[:, None] * B[:, 1])
+                           for sg in (1.0, -1.0) for al in np.linspace(0, swing, 4)])
+            bad = st.held_axis_infeasible(D, P, np.array([i, j]), b)
+            S = np.zeros(D.m, dtype=bool)
+            S[[i, j]] = True
+            with np.errstate(all="ignore"):
+                t, _, _ = bd.axis_v(D, P, S, cap)
+            ok = np.isfinite(t) & (t <= b)
+            assert not (ok & bad).any()
+            flagged += int(bad.sum())
+            attained += int(ok.sum())
+    assert flagged > 0 and attained > 0
