@@ -1486,7 +1486,11 @@ def _best_attained(D: StructuralData, cap: float, tau_min: float, best: tuple, p
     more = [(P[k].copy(), float(val[k])) for k in range(len(P)) if np.isfinite(val[k])]
     k = int(np.argmin(val))
     if val[k] < best[0]:
-        best = (float(val[k]), P[k].copy(), E[k], X[k], float(gap[k]), ok[k], 0.0)
+        # a polish that did not converge but lowers a converged candidate by no more than that candidate's own
+        # barrier gap does not contradict its convergence (seeded grasp 183 at kappa 1: 1.1e-9 lower, gap 1e-8;
+        # flagged unconverged, rho_s then ran Brent's method, 0.4 -> 4.6 s, for the same value)
+        refined = bool(ok[k]) or (bool(best[5]) and best[0] - float(val[k]) <= best[4])
+        best = (float(val[k]), P[k].copy(), E[k], X[k], float(gap[k]), refined, 0.0)
     return best, more, 2 * len(P)
 
 

@@ -158,3 +158,18 @@ def test_held_axis_screen_keeps_every_attained_axis(index):
             flagged += int(bad.sum())
             attained += int(ok.sum())
     assert flagged > 0 and attained > 0
+
+
+def test_grasp_183_marginal_polish_keeps_the_converged_flag():
+    # step 6's polish lowers the refined candidate of seeded grasp 183 at kappa 1 by ~1e-9 (less than that
+    # candidate's barrier gap) without SLSQP reporting success; the search used to call the result
+    # unconverged and rho_s then ran Brent's method (0.4 -> 4.6 s) for the same value.  Independent
+    # reference: rho_s(g, 1, upper=10, certify=1e-4) certifies >= 1.6558212 (run once, not here); the value
+    # before the step was 1.6559650468674334 (attained)
+    g = seeded_planar_face_grasp(183)
+    r = rho_s(g, 1.0, upper=10.0)
+    assert r.note == "" and r.checked and r.check_rounds == 1
+    assert 1.6558212 <= r.rho_s <= 1.6559650468674334 * (1 + 1e-12)
+    z = attained_zeta(g, r.motion, r.worst_contacts)
+    assert z.min() >= -1e-9 * wrench_terms(g.reduced(1.0)).scale
+    np.testing.assert_allclose(np.linalg.norm(r.worst_contacts - g.positions, axis=1).max(), r.rho_s, rtol=1e-9)
