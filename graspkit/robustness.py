@@ -1520,7 +1520,8 @@ def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_mi
     and the local solves from its rotation do not improve it -- typically a minimum with several hard
     contacts on the rotation axis, which no strictly feasible point attains (:mod:`graspkit._rho_s_line`;
     seeded grasp 234 at kappa 1: three, the search 2.044 from 1000 samples and from 5000, the check's
-    local solve 0.9733, the true value 0.7255513).  The branch and bound of
+    local solve 0.9733, the true value 0.7255513; since step 6 (c) of the search it finds that minimum itself,
+    and tests/test_rho_s_check_fallback.py runs this fallback with the step disabled).  The branch and bound of
     :func:`graspkit._rho_s_bound.certify` (``_CHECK_FALLBACK_RTOL``, at most ``budget`` SOCPs) brackets the
     minimum; from its attained point, when two or more hard contacts are on the axis there, a local
     solve over the rotations about a line through them (:func:`graspkit._rho_s_line.polish_line`)
