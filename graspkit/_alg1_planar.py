@@ -372,7 +372,8 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
 class SQPResult:
     """Result of :func:`sqp` for N starts: the end points ``u`` (N, 6), their values (N,), margins g
     (N, m) and maximisers x (N, m, 2); ``converged`` (N,): the subproblem predicted no further gain at
-    a point where every active g_i is twice differentiable; ``iterations`` (N,)."""
+    a point where every active g_i is twice differentiable; ``iterations`` (N,); ``abandoned`` (N,);
+    ``stalled`` (N,): abandoned at its rate of progress alone (see :func:`sqp`)."""
 
     u: np.ndarray
     value: np.ndarray
@@ -381,6 +382,7 @@ class SQPResult:
     converged: np.ndarray
     iterations: np.ndarray
     abandoned: np.ndarray  # stopped far below a converged start with almost no predicted gain
+    stalled: np.ndarray  # abandoned at its rate of progress though its predicted gain could catch up
 
 
 def _tangent_bases(U: np.ndarray) -> np.ndarray:
@@ -507,7 +509,10 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
 
     A start is abandoned when it is below the best converged value by more than ``hopeless`` times
     what it could gain in the iterations left, at the gain its subproblem predicts or at its rate of
-    progress over the last three iterations (it cannot catch up within the budget); a start that met
+    progress over the last three iterations (it cannot catch up within the budget); when only the rate
+    condemns it (its model predicts the gain to catch up, but the steps do not follow: the model fails
+    at a non-smooth point) it is flagged ``stalled`` too, a start for a solver that handles the kink
+    (graspkit.robustness._planar_polish: the joint solver).  A start that met
     another one, or came within ``meet`` of a converged end point (it is converging to it), is
     stopped as abandoned too."""
     U = np.asarray(U0, dtype=float)
@@ -522,6 +527,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     live = np.ones(N, dtype=bool)
     conv = np.zeros(N, dtype=bool)
     gave_up = np.zeros(N, dtype=bool)
+    stalled = np.zeros(N, dtype=bool)
     iters = np.zeros(N, dtype=int)
     eye5 = np.eye(5)
     fails = np.zeros(N, dtype=int)
@@ -582,8 +588,13 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             # predicted gain or at the recent rate of progress, with a margin of ``hopeless``
             left = max_iter - it
             rate = (v0 - hist[idx, max(it - 3, 0)]) / max(min(it, 3), 1) if it >= 3 else np.full(len(idx), np.inf)
-            reach = hopeless * np.minimum(max_iter * np.maximum(pred, 0.0), left * np.maximum(rate, 0.0))
-            far = ~stop & (np.max(val[conv]) - v0 > reach)
+            by_model = hopeless * max_iter * np.maximum(pred, 0.0)
+            reach = np.minimum(by_model, hopeless * left * np.maximum(rate, 0.0))
+            behind = np.max(val[conv]) - v0
+            far = ~stop & (behind > reach)
+            # dropped by its rate of progress alone, while its model predicts enough gain to catch up:
+            # the model is wrong there (a non-smooth point), which says nothing of the basin
+            stalled[idx[far & (behind <= by_model)]] = True
             gave_up[idx[far]] = True
             live[idx[far]] = False
             stop = stop | far
@@ -635,4 +646,4 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             near = np.any(np.linalg.norm(U[li][:, None] - U[conv][None], axis=2) < meet, axis=1)
             live[li[near]] = False
             gave_up[li[near]] = True
-    return SQPResult(U, val, G, X, conv, iters, gave_up)
+    return SQPResult(U, val, G, X, conv, iters, gave_up, stalled)

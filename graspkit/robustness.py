@@ -993,6 +993,11 @@ _PLANAR_NONSMOOTH = "joint"
 #: grasp's value), grasp 53 at 1.5 one 9.2e-5 below reaches 8.8e-4 above; on the wedge the dropped
 #: starts within 1e-3 end where a converged one is, the others (2.6e-3 .. 4.1e-3 below) all lower
 #: (the cost of this: one joint solve on the wedge at rho = 2 and 3, zeta*(2) warm 15 -> 27 ms).
+#: A start the SQP stalled at (``SQPResult.stalled``: dropped at its rate of progress while its model
+#: predicted the gain to catch up, the model failing at a non-smooth point) is polished at any
+#: distance below the best: seeded grasp 103 at rho = 0.5, three starts stalled 3.6e-3 .. 3.3e-2 x
+#: scale below the converged -0.3973977 each reach -0.3915803 (the stronger search's value), grasp
+#: 139 at 1.5 and 155 at 0.5 (bench/check_alg1_global.py --grasps 100-179) rise by 3.9e-3 and 2.5e-3.
 _JOINT_BAND = 1e-3
 #: ... and only when its SQP end point is farther than this (a distance of unit motions) from every
 #: converged end point: on the wedge at rho = 2 and 3 the dropped start's end is 0.047 and 0.083 from
@@ -1050,7 +1055,8 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
-    within ``_JOINT_BAND`` of the best, the joint solver (:mod:`graspkit._alg1_joint`).  Returns (best, converged ends, starts left for the alternating
+    within ``_JOINT_BAND`` of the best or stalled (``SQPResult.stalled``), the joint solver
+    (:mod:`graspkit._alg1_joint`).  Returns (best, converged ends, starts left for the alternating
     ascent, method)."""
     sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET)
     method = "sample+sqp"
@@ -1074,7 +1080,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
         return best, ends, [u for u, _ in loose], method + ("+alternating-ascent" if loose else "")
     if band and _JOINT_BAND >= 0.0 and best is not None:
         for k in np.flatnonzero(sq.abandoned):
-            if float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale and \
+            if (sq.stalled[k] or float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale) and \
                     all(float(np.linalg.norm(sq.u[k] - e)) > _JOINT_BAND_NEAR for e in ends):
                 loose.append((sq.u[k], sq.x[k]))
     if not loose:

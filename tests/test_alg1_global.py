@@ -82,3 +82,36 @@ def test_nominal_seed_on_the_validated_path_reaches_grasp_78():
     res = zeta_star(g, 1.5)
     assert res.zeta_star >= strong - 1e-9
     assert attained_zeta(g, res.motion, res.worst_contacts).min() == pytest.approx(res.zeta_star, abs=1e-9)
+
+
+def test_stalled_sqp_starts_are_polished_by_the_joint_solver_grasp_103():
+    # grasp 103 at rho 0.5 (bench/check_alg1_global.py --grasps 100-139): three of the six SQP starts were
+    # dropped at their rate of progress while their models predicted the gain to catch up with the
+    # converged -0.3973977 (stalled at a non-smooth point, 3.6e-3 .. 3.3e-2 x scale below); from them
+    # the joint solver reaches the stronger search's maximum, three margins equal
+    from graspkit import _alg1_planar as A
+    from graspkit import robustness as R
+
+    g = seeded_planar_face_grasp(103)
+    strong, _ = strong_planar_zeta_star(g, 0.5)
+    assert strong == pytest.approx(-0.3915803, abs=1e-6)
+    res = zeta_star(g, 0.5)
+    assert res.zeta_star >= strong - 1e-9
+    assert res.zeta_star > -0.3973977 + 5e-3  # the converged SQP end, all the former code returned
+    z = attained_zeta(g, res.motion, res.worst_contacts)
+    assert z.min() == pytest.approx(res.zeta_star, abs=1e-9)
+    assert np.sum(z <= res.zeta_star + 1e-7) >= 3  # a non-smooth maximum: three contacts binding
+    # the diagnosis: Algorithm 1's six SQP starts (the screened candidates of the same pool), one converged
+    # (to -0.3973977), the stalled ones flagged, and the joint solver from a stalled end alone rises
+    grasp, regs = R._resolve(g)
+    P = R._problem(grasp, regs, 1.0, 0.5)
+    P.seeds["nominal"] = R._nominal_closure(P).motion[None]
+    U = np.vstack([R._sphere_sample(1500, np.random.default_rng(20050404)), R._sphere_sample(200, np.random.default_rng(0)),
+                   P.seeds["nominal"], R._structural_seed(P, 0.5)])
+    sq = A.sqp(R._face_data(P), U[R._screen(P, U, 0.5, 6)], 0.5, P.scale, meet=R._SQP_MEET)
+    assert sq.value[sq.converged].max() == pytest.approx(-0.3973977, abs=1e-6)
+    stalled = np.flatnonzero(sq.stalled)
+    assert len(stalled) >= 1 and np.all(sq.abandoned[stalled]) and np.all(sq.value[stalled] < -0.3973977)
+    k = int(stalled[np.argmax(sq.value[stalled])])
+    best = max(v for _, v, _, _ in R._joint_polish(P, 0.5, [(sq.u[k], sq.x[k])]))
+    assert best >= strong - 1e-9
