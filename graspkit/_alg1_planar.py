@@ -51,7 +51,6 @@ Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (12), (14), (40), Algorithm 1.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

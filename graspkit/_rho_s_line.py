@@ -52,7 +52,6 @@ def polish_line(D: st.StructuralData, S: np.ndarray, phi: np.ndarray, eps: np.nd
     direction of the end point and whether SLSQP converged; the caller re-solves the value there."""
     from scipy.optimize import minimize
 
-    m = D.m
     S = np.asarray(S, dtype=bool)
     F = np.flatnonzero(~S)
     Si = np.flatnonzero(S)

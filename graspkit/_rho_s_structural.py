@@ -1441,15 +1441,7 @@ def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_s
     contacts on the axis (:func:`_line_polished`).  Returns the best of ``best`` and the attained results
     (same tuple layout), the new ``(phi, v)`` candidates (scaled) and the number of SOCPs."""
     starts, solves = pair_axis_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack))
-    phis, axes, ok = [], [], []
-    tried = set()
-    for v, p, e, x, S, sense in starts:
-        if v <= best[0] * (1 + axis_slack):
-            ph, conv = polish_axis(D, S, x, v, sense=sense)
-            phis.append(ph)
-            axes.append(S)
-            ok.append(conv)
-            tried.add((*np.flatnonzero(S), sense))
+    phis, axes, ok, tried = _polished_pairs(D, starts, best[0] * (1 + axis_slack))
     if not best[5]:
         ph, e, x, conv = polish(D, best[1], best[2], best[3], best[0])
         phis.append(ph)
@@ -1460,17 +1452,25 @@ def _polished(D: StructuralData, cap: float, best: tuple, tau_min: float, axis_s
     if more_axis_starts:
         starts, n = wide_pair_starts(D, cap, best[0], stop_at=best[0] * (1 + axis_slack), skip=frozenset(tried))
         solves += n
-        phis, axes, ok = [], [], []
-        for v, p, e, x, S, sense in starts:
-            if v <= best[0] * (1 + axis_slack):
-                ph, conv = polish_axis(D, S, x, v, sense=sense)
-                phis.append(ph)
-                axes.append(S)
-                ok.append(conv)
+        phis, axes, ok, _ = _polished_pairs(D, starts, best[0] * (1 + axis_slack))
         best, more2, n = _best_attained(D, cap, tau_min, best, phis, axes, ok)
         best, more3, n3 = _line_polished(D, cap, best, tau_min, axis_slack)
         more, solves = more + more2 + more3, solves + n + n3
     return best, more, solves
+
+
+def _polished_pairs(D: StructuralData, starts: list, limit: float):
+    """The pair starts ``(v, phi, eps, x, S, sense)`` with ``v <= limit`` polished by :func:`polish_axis`: their
+    directions, held contacts, convergence flags and the set of ``(i, j, sense)`` tried."""
+    phis, axes, ok, tried = [], [], [], set()
+    for v, p, e, x, S, sense in starts:
+        if v <= limit:
+            ph, conv = polish_axis(D, S, x, v, sense=sense)
+            phis.append(ph)
+            axes.append(S)
+            ok.append(conv)
+            tried.add((*np.flatnonzero(S), sense))
+    return phis, axes, ok, tried
 
 
 def _best_attained(D: StructuralData, cap: float, tau_min: float, best: tuple, phis: list, axes: list, ok: list):
@@ -1605,6 +1605,48 @@ def _axis_hits(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarra
     return (np.linalg.norm(eps + _cross(phi[None], r), axis=1) < tol) & _hard(D)
 
 
+def _best_held_start(D: StructuralData, P: np.ndarray, S: np.ndarray, cap: float, gap_tol: float, max_iter: int,
+                     stop_at: float):
+    """``axis_v`` at the unit directions ``P`` with the hard contacts ``S`` held on the axis (below ``cap``, to a
+    gap ``gap_tol`` or ``max_iter`` Newton steps per phase, or until a lower bound reaches ``stop_at``): the
+    best point whose ``zeta_i >= -1e-12`` recomputed, ``(t, phi, eps, x)`` (scaled), or ``None``."""
+    from . import _rho_s_bound as bd
+
+    t, e, x = bd.axis_v(D, P, S, cap, gap_tol=gap_tol, max_iter=max_iter, stop_at=stop_at)
+    fin = np.isfinite(t)
+    if fin.any():
+        z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
+        t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
+    k = int(np.argmin(t))
+    return (float(t[k]), P[k], e[k], x[k]) if np.isfinite(t[k]) else None
+
+
+def _screened_chords(D: StructuralData, b: float, best: float | None):
+    """Per pair of hard contacts ``i < j`` and sense of rotation (both: the consistent one depends on the
+    geometry, not on the order of the contacts; grasp 17 with its contacts listed in reverse: 1.37 with one
+    sense, 0.7478), ``(i, j, sense, p0, nd, swing)``: the unit chord ``p0 = sense (R0_i - R0_j) / nd``, and
+    the swing ``asin(2 b / nd)`` of an axis through both discs of radius ``b``.  Left out: coincident nominal
+    points, and, when ``best`` is given and ``2 b < nd``, the pairs whose whole swing cap the closed-form
+    bound :func:`graspkit._rho_s_bound.cap_screen` puts above ``best``."""
+    from . import _rho_s_bound as bd
+
+    H = np.flatnonzero(_hard(D))
+    for a in range(len(H)):
+        for c in range(a + 1, len(H)):
+            i, j = H[a], H[c]
+            for sense in (1.0, -1.0):
+                d = D.R0[i] - D.R0[j]
+                nd = float(np.linalg.norm(d))
+                if nd < 1e-9:
+                    continue
+                p0 = sense * d / nd
+                swing = np.arcsin(min(1.0, 2 * b / nd))
+                if best is not None and 2 * b < nd and \
+                        bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
+                    continue
+                yield i, j, sense, p0, nd, swing
+
+
 def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, ring: int = 8, start_gap: float = 1e-3,
                      start_iter: int = 60, stop_at: float = np.inf):
     """Degenerate candidates: for each pair of hard contacts, rotations about an axis through both
@@ -1617,25 +1659,10 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
     ``stop_at``, only (they are starts of :func:`polish_axis`).  Both senses of rotation are tried.  Returns
     for each remaining pair and sense its best attained ``(value, phi, eps, x, mask, sense)`` (scaled),
     and the number of SOCPs."""
-    from . import _rho_s_bound as bd
-
     b_ = cap if best is None or not np.isfinite(best) else best
 
-    H = np.flatnonzero(_hard(D))
     out, solves = [], 0
-    pairs = [(H[a], H[b]) for a in range(len(H)) for b in range(a + 1, len(H))]
-    # both senses of rotation about each axis: the consistent one depends on the geometry, not on the
-    # order of the contacts (grasp 17 with its contacts listed in reverse: 1.37 with one sense, 0.7478)
-    for (i, j), sense in ((pr, sg) for pr in pairs for sg in (1.0, -1.0)):
-        d = D.R0[i] - D.R0[j]
-        nd = float(np.linalg.norm(d))
-        if nd < 1e-9:
-            continue
-        p0 = sense * d / nd
-        swing = np.arcsin(min(1.0, 2 * b_ / nd))
-        if best is not None and 2 * b_ < nd:
-            if bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
-                continue
+    for i, j, sense, p0, nd, swing in _screened_chords(D, b_, best):
         h = min(0.1, 0.5 * swing)
         Bs = tangent_basis(p0[None])[0]
         th = np.arange(ring) * (2 * np.pi / ring)
@@ -1645,15 +1672,10 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
             continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
         S = np.zeros(D.m, dtype=bool)
         S[[i, j]] = True
-        t, e, x = bd.axis_v(D, P, S, cap, gap_tol=start_gap * b_, max_iter=start_iter, stop_at=stop_at)
         solves += len(P)
-        fin = np.isfinite(t)
-        if fin.any():
-            z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
-            t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
-        k = int(np.argmin(t))
-        if np.isfinite(t[k]):
-            out.append((float(t[k]), P[k], e[k], x[k], S, sense))
+        hit = _best_held_start(D, P, S, cap, start_gap * b_, start_iter, stop_at)
+        if hit is not None:
+            out.append(hit + (S, sense))
     return out, solves
 
 
@@ -1767,15 +1789,10 @@ def line_axis_starts(D: StructuralData, cap: float, best: float, ring: int = 8, 
             P = P[(friction_lower_bound(D, P) <= stop_at) & ~held_axis_infeasible(D, P, idx, min(stop_at, cap))]
             if len(P) == 0:
                 continue
-            t, e, x = bd.axis_v(D, P, S, min(cap, stop_at), gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
             solves += len(P)
-            fin = np.isfinite(t)
-            if fin.any():
-                z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
-                t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
-            k = int(np.argmin(t))
-            if np.isfinite(t[k]):
-                out.append((float(t[k]), P[k], e[k], x[k], S, sense))
+            hit = _best_held_start(D, P, S, min(cap, stop_at), start_gap * best, start_iter, stop_at)
+            if hit is not None:
+                out.append(hit + (S, sense))
     return out, solves
 
 
@@ -1796,20 +1813,9 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
     ``WIDE_SPACING`` apart), those that pass :func:`held_axis_infeasible` and whose :func:`friction_lower_bound`
     is at most ``stop_at`` solved by ``axis_v`` with both held on the axis, below ``stop_at`` (so that phase 1
     proves the others infeasible).  Returns as :func:`pair_axis_starts`."""
-    from . import _rho_s_bound as bd
-
-    H = np.flatnonzero(_hard(D))
     out, solves = [], 0
-    for (i, j, sense) in ((H[a], H[b_], sg) for a in range(len(H)) for b_ in range(a + 1, len(H)) for sg in (1.0, -1.0)):
+    for i, j, sense, p0, nd, swing in _screened_chords(D, best, best):
         if (i, j, sense) in skip:
-            continue
-        d = D.R0[i] - D.R0[j]
-        nd = float(np.linalg.norm(d))
-        if nd < 1e-9:
-            continue
-        p0 = sense * d / nd
-        swing = np.arcsin(min(1.0, 2 * best / nd))
-        if 2 * best < nd and bd.cap_screen(D, p0[None], np.array([2 * np.sin(swing / 2)]))[0] > best:
             continue
         Bs = tangent_basis(p0[None])[0]
         P = [p0 * np.cos(a) + np.sin(a) * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])
@@ -1822,15 +1828,10 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
             continue
         S = np.zeros(D.m, dtype=bool)
         S[[i, j]] = True
-        t, e, x = bd.axis_v(D, P, S, min(cap, stop_at), gap_tol=start_gap * best, max_iter=start_iter, stop_at=stop_at)
         solves += len(P)
-        fin = np.isfinite(t)
-        if fin.any():
-            z = bd.zeta_scaled(D, e[fin], P[fin], x[fin])
-            t[np.flatnonzero(fin)[z.min(1) < -1e-12]] = np.inf
-        k = int(np.argmin(t))
-        if np.isfinite(t[k]):
-            out.append((float(t[k]), P[k], e[k], x[k], S, sense))
+        hit = _best_held_start(D, P, S, min(cap, stop_at), start_gap * best, start_iter, stop_at)
+        if hit is not None:
+            out.append(hit + (S, sense))
     return out, solves
 
 

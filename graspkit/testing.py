@@ -969,3 +969,27 @@ def strong_planar_zeta_star(source: Any, rho: float, kappa: float = 1.0, *, rand
             if val > best:
                 best, motion = val, u
     return best, motion
+
+
+def structural_problem(source: Any, kappa: float = 1.0):
+    """The data of the structural rho^s search (:func:`graspkit._rho_s_structural.structural_data`) of a grasp
+    (or grasp file) with its own regions, friction divided by ``kappa``, as :func:`graspkit.robustness.rho_s`
+    builds it."""
+    from . import _rho_s_structural as st
+    from . import robustness
+
+    grasp, regs = robustness._resolve(source, None)
+    P = robustness._problem(grasp, regs, kappa)
+    return st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+
+
+def screened_sample(D: Any, cap: float, samples: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+    """The sample directions the structural search solves below the scaled ``cap`` (the Fibonacci lattice
+    and the normal circles, after both of its screens) and their friction lower bounds of v."""
+    from . import _rho_s_structural as st
+
+    S = np.vstack([st.fibonacci_sphere(samples), st.normal_circles(D, 48)])
+    S = S[st.relaxed_lower_bound(D, S) <= cap * (1 + 1e-9)]
+    lb = st.friction_lower_bound(D, S, relax=3 * D.nu * st.TAU_STALL)
+    keep = lb <= cap * (1 + 1e-9)
+    return S[keep], lb[keep]

@@ -20,32 +20,17 @@ import numpy as np
 import pytest
 
 import graspkit._rho_s_structural as st
-from graspkit import robustness
 from graspkit.spec import load_grasp_file
-from graspkit.testing import seeded_planar_face_grasp
+from graspkit.testing import screened_sample, seeded_planar_face_grasp, structural_problem
 
 WEDGE = Path(__file__).resolve().parents[1] / "examples" / "wedge.yaml"
 
 
-def _data(source, kappa):
-    grasp, regs = robustness._resolve(source, None)
-    P = robustness._problem(grasp, regs, kappa)
-    return st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
-
-
-def _sample(D, cap):
-    S = np.vstack([st.fibonacci_sphere(1000), st.normal_circles(D, 48)])
-    S = S[st.relaxed_lower_bound(D, S) <= cap * (1 + 1e-9)]
-    lb = st.friction_lower_bound(D, S, relax=3 * D.nu * st.TAU_STALL)
-    keep = lb <= cap * (1 + 1e-9)
-    return S[keep], lb[keep]
-
-
 @pytest.mark.parametrize("case", ["wedge", "23", "59"])
 def test_pruned_directions_are_above_every_refined_candidate(case):
-    D = _data(load_grasp_file(str(WEDGE)), 1.0) if case == "wedge" else _data(seeded_planar_face_grasp(int(case)), 1.0)
+    D = structural_problem(load_grasp_file(str(WEDGE)), 1.0) if case == "wedge" else structural_problem(seeded_planar_face_grasp(int(case)), 1.0)
     cap = 1.05 * (4.0 if case == "wedge" else 10.0) / D.L
-    S, lb = _sample(D, cap)
+    S, lb = screened_sample(D, cap)
     a, b = 1.2, 2 * D.nu * 1e-4
     free = st.solve_v(D, S, cap, tau_min=1e-4, tau0=0.01, stage_limit=30)
     cut = st.solve_v(D, S, cap, tau_min=1e-4, tau0=0.01, stage_limit=30, prune=(lb, a, b))
@@ -72,7 +57,7 @@ def test_pruned_directions_are_above_every_refined_candidate(case):
 
 
 def test_wedge_search_value_and_iterations():
-    D = _data(load_grasp_file(str(WEDGE)), 1.0)
+    D = structural_problem(load_grasp_file(str(WEDGE)), 1.0)
     cap = 1.05 * 4.0 / D.L
     tau_min = min(1e-6, max(1e-13, 1e-9 * 4.0 / (2.0 * D.nu * D.L)))  # as rho_s: tol_rho = 1e-9 * rho_U
     new = st.search(D, cap, samples=1000, tau_min=tau_min)

@@ -12,19 +12,14 @@ import numpy as np
 import pytest
 
 import graspkit._rho_s_structural as st
-from graspkit import robustness
-from graspkit.testing import seeded_planar_face_grasp
+from graspkit.testing import screened_sample, seeded_planar_face_grasp, structural_problem
 
 
 @pytest.fixture(scope="module")
 def g59():
-    grasp, regs = robustness._resolve(seeded_planar_face_grasp(59), None)
-    P = robustness._problem(grasp, regs, 1.0)
-    D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    D = structural_problem(seeded_planar_face_grasp(59), 1.0)
     cap = 1.05 * 10.0 / D.L  # rho_s(..., upper=10)
-    S = np.vstack([st.fibonacci_sphere(1000), st.normal_circles(D, 48)])
-    S = S[st.relaxed_lower_bound(D, S) <= cap * (1 + 1e-9)]
-    S = S[st.friction_lower_bound(D, S, relax=3 * D.nu * st.TAU_STALL) <= cap * (1 + 1e-9)]
+    S, _ = screened_sample(D, cap)
     return D, cap, S
 
 

@@ -16,25 +16,16 @@ import numpy as np
 import pytest
 
 import graspkit._rho_s_structural as st
-from graspkit import robustness
 from graspkit._wrench_sets import wrench_terms
 from graspkit.robustness import rho_s
 from graspkit.spec import load_grasp_file
-from graspkit.testing import attained_zeta, seeded_planar_face_grasp
+from graspkit.testing import attained_zeta, screened_sample, seeded_planar_face_grasp, structural_problem
 
 WEDGE = Path(__file__).resolve().parents[1] / "examples" / "wedge.yaml"
 
 
-def _data(source, kappa):
-    grasp, regs = robustness._resolve(source, None)
-    P = robustness._problem(grasp, regs, kappa)
-    return st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
-
-
 def _coarse_and_candidates(D, cap):
-    P = np.vstack([st.fibonacci_sphere(1000), st.normal_circles(D, 48)])
-    P = P[st.relaxed_lower_bound(D, P) <= cap * (1 + 1e-9)]
-    P = P[st.friction_lower_bound(D, P, relax=3 * D.nu * st.TAU_STALL) <= cap * (1 + 1e-9)]
+    P, _ = screened_sample(D, cap)
     sol = st.solve_v(D, P, cap, tau_min=1e-4, tau0=0.01)
     loc = st._neighbour_minima(P, sol.v, 8)
     return sol, loc[np.argsort(sol.v[loc])][:4]
@@ -42,7 +33,7 @@ def _coarse_and_candidates(D, cap):
 
 @pytest.fixture(scope="module")
 def wedge():
-    D = _data(load_grasp_file(str(WEDGE)), 1.0)
+    D = structural_problem(load_grasp_file(str(WEDGE)), 1.0)
     cap = 1.05 * 4.0 / D.L  # rho_U = 4 on the wedge (paper 003, section 6)
     sol, loc = _coarse_and_candidates(D, cap)
     return D, cap, sol, loc
@@ -79,7 +70,7 @@ def test_grasp_199_kappa_2_refinement_converges(monkeypatch):
     # search's attained value.  (With threaded BLAS the former refinement converged: rounding decided it, so
     # the former failure is not asserted here.)
     g = seeded_planar_face_grasp(199)
-    D = _data(g, 2.0)
+    D = structural_problem(g, 2.0)
     cap = 1.05 * 10.0 / D.L
     tau_min = min(1e-6, max(1e-13, 1e-9 * 10.0 / (2.0 * D.nu * D.L)))  # as rho_s(upper=10): tol_rho 1e-9 * upper
     res = st.search(D, cap, samples=1000, tau_min=tau_min)
