@@ -1143,7 +1143,11 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
     problem moves on; at ``tau_min`` it finishes with ``converged = False`` and its attained value, whose
     gap is then not the barrier bound).  For the coarse sample only (:func:`search`): some relaxed problems
     crawl with full Newton steps at a constant decrement (seeded grasp 59: 277 iterations, 108 with 30;
-    tests/test_coarse_stage_limit.py)."""
+    tests/test_coarse_stage_limit.py).
+
+    ``prune = (lb, a, b)``: a problem whose lower bound ``lb`` (N,) of v exceeds ``a ub + b``, ``ub`` the least
+    value of a problem finished so far, is stopped and reported ``v = inf`` (:func:`search`'s
+    ``coarse_slack``)."""
     phi = np.asarray(phi, dtype=float)
     phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
