@@ -135,24 +135,34 @@ def values(D: FaceData, C: np.ndarray, x1: np.ndarray, x2: np.ndarray) -> np.nda
 # ----------------------------------------------------------------------------- inner maxima
 
 
+_GRIDS: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _grid(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` equally spaced angles on [0, 2 pi) and their cosines and sines (computed once per ``n``)."""
+    g = _GRIDS.get(n)
+    if g is None:
+        th = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+        g = _GRIDS[n] = (th, np.cos(th), np.sin(th))
+    return g
+
+
 def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int, tol: float = 1e-14):
     """Local maxima of zeta on the circle ||x|| = rho for the contacts with friction: the one near the
     best of ``grid`` equally spaced angles (safeguarded Newton), and the kinks of ``F`` (the circle point
-    nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 3)."""
+    nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 4)."""
     f = D.friction
-    a0, a1, a2, b1, b2, s = (c[:, f] for c in C)
+    a0, a1, a2, b1, b2, s = C[:, :, f]
     al = D.alpha[f]
     beta = (D.spin_e[f] * s) ** 2
     gam = (D.spin_l[f] * s) ** 2
     P0 = b1 * b1 + b2 * b2 + (s * rho) ** 2
     Pc, Ps = 2.0 * rho * s * b2, -2.0 * rho * s * b1
     A1, A2 = rho * a1, rho * a2
-    th = np.linspace(0.0, 2.0 * np.pi, grid, endpoint=False)
-    cg, sg = np.cos(th), np.sin(th)
+    th, cg, sg = _grid(grid)
     V = a0[..., None] + A1[..., None] * cg + A2[..., None] * sg - np.sqrt(np.maximum(
         al[:, None] * (P0[..., None] + Pc[..., None] * cg + Ps[..., None] * sg) + beta[..., None], gam[..., None]))
-    k = np.argmax(V, axis=-1)
-    t0 = th[k]
+    t0 = th[np.argmax(V, axis=-1)]
     h = 2.0 * np.pi / grid
     lo, hi, t = t0 - h, t0 + h, t0
     for _ in range(iters):
@@ -162,31 +172,37 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
         W = al * P + beta
         smooth = W > gam
         F = np.sqrt(np.maximum(W, 1e-200))
-        dF = np.where(smooth, al * dP / (2.0 * F), 0.0)
-        ddF = np.where(smooth, al * (P0 - P) / (2.0 * F) - (al * dP) ** 2 / (4.0 * F ** 3), 0.0)
+        F2, aldP = 2.0 * F, al * dP
+        dF = np.where(smooth, aldP / F2, 0.0)
+        ddF = np.where(smooth, al * (P0 - P) / F2 - aldP ** 2 / (4.0 * F ** 3), 0.0)
         d1 = A2 * c - A1 * sn - dF
         d2 = -(A1 * c + A2 * sn) - ddF
         up = d1 > 0
         lo = np.where(up, t, lo)
         hi = np.where(up, hi, t)
-        newton = t - d1 / np.where(d2 < 0, d2, -1.0)
-        ok = (d2 < 0) & (newton >= lo) & (newton <= hi)
-        tn = np.where(ok, newton, 0.5 * (lo + hi))
-        step = np.abs(tn - t)
+        neg = d2 < 0
+        newton = t - d1 / np.where(neg, d2, -1.0)
+        tn = np.where(neg & (newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
+        step = np.abs(tn - t).max()
         t = tn
-        if step.max() <= tol:
+        if step <= tol:
             break
     # kinks: the apex x = J b / s of a hard contact projected on the circle; SFCl where
     # alpha P(theta) = gamma, P = P0 + R cos(theta - psi)
     t_apex = np.arctan2(b1, -b2) + np.where(s < 0, np.pi, 0.0)
-    R = np.hypot(Pc, Ps)
-    psi = np.arctan2(Ps, Pc)
-    cosk = np.clip((gam / np.where(al > 0, al, 1.0) - P0) / np.where(R > 0, R, 1.0), -1.0, 1.0)
-    dk = np.arccos(cosk)
     sfcl = D.code[f] == 3
-    t_k1 = np.where(sfcl, psi + dk, t_apex)
-    t_k2 = np.where(sfcl, psi - dk, t_apex)
-    return np.stack([t0, t, t_k1, t_k2], axis=-1)
+    out = np.empty(t.shape + (4,))
+    out[..., 0], out[..., 1] = t0, t
+    if sfcl.any():
+        R = np.hypot(Pc, Ps)
+        psi = np.arctan2(Ps, Pc)
+        cosk = np.clip((gam / np.where(al > 0, al, 1.0) - P0) / np.where(R > 0, R, 1.0), -1.0, 1.0)
+        dk = np.arccos(cosk)
+        out[..., 2] = np.where(sfcl, psi + dk, t_apex)
+        out[..., 3] = np.where(sfcl, psi - dk, t_apex)
+    else:
+        out[..., 2] = out[..., 3] = t_apex
+    return out
 
 
 def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16):
@@ -202,13 +218,15 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     na = np.hypot(a1, a2)
     pos = na > 0
     r_na = np.where(pos, rho / np.where(pos, na, 1.0), 0.0)
-    X = np.stack([a1 * r_na, a2 * r_na], axis=-1)
-    G = a0 + a1 * X[..., 0] + a2 * X[..., 1]
+    X = np.empty((N, m, 2))
+    X1, X2 = X[..., 0], X[..., 1]
+    np.multiply(a1, r_na, out=X1)
+    np.multiply(a2, r_na, out=X2)
+    G = a0 + a1 * X1 + a2 * X2
     f = D.friction
     if len(f) == 0:
         return G, X
-    Cf = C[:, :, f]
-    a0, a1, a2, b1, b2, s = Cf
+    a0, a1, a2, b1, b2, s = C[:, :, f]
     code, al, se, sl = D.code[f], D.alpha[f], D.spin_e[f], D.spin_l[f]
     beta, gam = (se * s) ** 2, (sl * s) ** 2
 
@@ -232,20 +250,18 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     # points, the unconstrained maximiser; the first best is kept
     K1 = np.empty(tc.shape[:-1] + (7,))
     K2 = np.empty_like(K1)
-    K1[..., 0], K2[..., 0] = X[:, f, 0], X[:, f, 1]
+    K1[..., 0], K2[..., 0] = X1[:, f], X2[:, f]
     K1[..., 1] = K2[..., 1] = 0.0
-    K1[..., 2:6], K2[..., 2:6] = rho * np.cos(tc), rho * np.sin(tc)
+    np.multiply(rho, np.cos(tc), out=K1[..., 2:6])
+    np.multiply(rho, np.sin(tc), out=K2[..., 2:6])
     K1[..., 6], K2[..., 6] = np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)
     e1, e2 = b1[..., None] - s[..., None] * K2, b2[..., None] + s[..., None] * K1
     V = a0[..., None] + a1[..., None] * K1 + a2[..., None] * K2 - np.sqrt(np.maximum(
         al[:, None] * (e1 * e1 + e2 * e2) + beta[..., None], gam[..., None]))
-    j = np.argmax(V, axis=-1)[..., None]
-    best = np.take_along_axis(V, j, -1)[..., 0]
-    bx1 = np.take_along_axis(K1, j, -1)[..., 0]
-    bx2 = np.take_along_axis(K2, j, -1)[..., 0]
-    G[:, f] = best
-    X[:, f, 0] = bx1
-    X[:, f, 1] = bx2
+    j = np.argmax(V, axis=-1).ravel() + 7 * np.arange(V.size // 7)  # flat indices of the first best
+    G[:, f] = V.reshape(-1)[j].reshape(s.shape)
+    X[:, f, 0] = K1.reshape(-1)[j].reshape(s.shape)
+    X[:, f, 1] = K2.reshape(-1)[j].reshape(s.shape)
     return G, X
 
 
@@ -272,6 +288,10 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     gradient :math:`c - K^T\hat z` (:math:`z = Ku`), and the Hessian of the maximum by the implicit
     function theorem in the chart of the maximiser (the angle on the circle, ``x`` inside); a hard
     contact at its apex inside the disc by the closed form :math:`g = a_0 + (a_2 b_1 - a_1 b_2)/s`.
+    The products with the projector :math:`P = I - \hat z\hat z^T` and with :math:`Z_x = d(Ku)/dx` (one
+    non-zero entry per column) are written out term by term, in the order of the contractions they
+    replace (the results are those of the einsum form bit for bit: the SQP's path is sensitive to
+    rounding); the closed forms at an apex or kink are computed only where one occurs.
     """
     R0, R1, R2, R3, R4, R5 = D.rows  # each (m, 6)
     a0, a1, a2, b1, b2, s = coefficients(D, U)  # each (N, m)
@@ -283,84 +303,108 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     cone = D.alpha * q2 + beta >= gam  # the friction-cone branch (else SFCl's spin branch, F = mu_s |s|)
     sa = np.where(cone, np.sqrt(D.alpha), 0.0)
     se = np.where(cone, D.spin_e, D.spin_l)
-    z = np.stack([sa * e1, sa * e2, se * s], axis=-1)  # (N, m, 3) = K u
-    F = np.sqrt((z * z).sum(axis=-1))
+    z0, z1, z2 = sa * e1, sa * e2, se * s  # z = K u
+    F = np.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
     hasF = F > 0
     invF = np.where(hasF, 1.0 / np.where(hasF, F, 1.0), 0.0)
-    zh = z * invF[..., None]
-    K = np.stack([sa[..., None] * (R3 - x2[..., None] * R5), sa[..., None] * (R4 + x1[..., None] * R5),
-                  se[..., None] * np.broadcast_to(R5, sa.shape + (6,))], axis=-2)  # (N, m, 3, 6)
-    c = R0 + x1[..., None] * R1 + x2[..., None] * R2
-    grad = c - np.einsum("nmk,nmkj->nmj", zh, K)
-    Pz = np.eye(3) - zh[..., :, None] * zh[..., None, :]
-    PK = np.einsum("nmab,nmbj->nmaj", Pz, K) * invF[..., None, None]
-    f_uu = -np.einsum("nmai,nmaj->nmij", K, PK)
-    # x-chart: Z_x = d(Ku)/dx (N, m, 3, 2)
-    ssa = sa * s
-    Zx = np.zeros(sa.shape + (3, 2))
-    Zx[..., 1, 0] = ssa
-    Zx[..., 0, 1] = -ssa
-    f_x = np.stack([a1 - zh[..., 1] * ssa, a2 + zh[..., 0] * ssa], axis=-1)
-    PZ = np.einsum("nmab,nmbc->nmac", Pz, Zx) * invF[..., None, None]
-    f_xx = -np.einsum("nmac,nmad->nmcd", Zx, PZ)
-    KxTz = np.stack([(zh[..., 1] * sa)[..., None] * R5, -(zh[..., 0] * sa)[..., None] * R5], axis=-1)
-    f_ux = np.stack([np.broadcast_to(R1, KxTz.shape[:-1]), np.broadcast_to(R2, KxTz.shape[:-1])], axis=-1) - KxTz \
-        - np.einsum("nmaj,nmac->nmjc", K, PZ)
+    h0, h1, h2 = z0 * invF, z1 * invF, z2 * invF  # z / |z|
+    N, m = sa.shape
+    K = np.empty((N, m, 3, 6))  # (N, m, 3, 6)
+    K0, K1, K2 = K[..., 0, :], K[..., 1, :], K[..., 2, :]
+    np.multiply(sa[..., None], R3 - x2[..., None] * R5, out=K0)
+    np.multiply(sa[..., None], R4 + x1[..., None] * R5, out=K1)
+    np.multiply(se[..., None], R5, out=K2)
+    H0, H1, H2 = h0[..., None], h1[..., None], h2[..., None]
+    grad = R0 + x1[..., None] * R1 + x2[..., None] * R2 - (H0 * K0 + H1 * K1 + H2 * K2)
+    # P z^ = 0: P K / |z| row by row, P = I - z^ z^T
+    iF = invF[..., None]
+    P01, P02, P12 = -(h0 * h1)[..., None], -(h0 * h2)[..., None], -(h1 * h2)[..., None]
+    P00, P11, P22 = (1.0 - h0 * h0)[..., None], (1.0 - h1 * h1)[..., None], (1.0 - h2 * h2)[..., None]
+    PK0 = (P00 * K0 + P01 * K1 + P02 * K2) * iF
+    PK1 = (P01 * K0 + P11 * K1 + P12 * K2) * iF
+    PK2 = (P02 * K0 + P12 * K1 + P22 * K2) * iF
+    f_uu = -(K0[..., :, None] * PK0[..., None, :] + K1[..., :, None] * PK1[..., None, :] + K2[..., :, None] * PK2[..., None, :])
     scale_F = np.einsum("nmkj,nj->nm", np.abs(K), np.abs(U)) + 1e-300
     at_apex = (sa > 0) & (F <= kink_rtol * scale_F)
     tq, sp = np.sqrt(D.alpha * q2), D.spin_l * np.abs(s)
     at_kink = (D.code == 3) & (np.abs(tq - sp) <= kink_rtol * (tq + sp + 1e-300))  # SFCl: both branches equal
     if rho == 0.0:
-        hess, smooth = f_uu, ~at_apex & ~at_kink
-    else:
-        on_circle = x1 * x1 + x2 * x2 >= rho * rho * (1 - 1e-10)
-        # the circle: chart theta, x' = v = J x, x'' = -x
-        v = np.stack([-x2, x1], axis=-1)
-        f_tt = np.einsum("nmc,nmcd,nmd->nm", v, f_xx, v) - (f_x * X).sum(axis=-1)
-        f_ut = np.einsum("nmjc,nmc->nmj", f_ux, v)
-        sft = np.where(f_tt < 0, f_tt, -1.0)
-        h_circ = f_uu - f_ut[..., :, None] * f_ut[..., None, :] / sft[..., None, None]
-        # inside: the 2 x 2 chart
-        h11, h12, h21, h22 = f_xx[..., 0, 0], f_xx[..., 0, 1], f_xx[..., 1, 0], f_xx[..., 1, 1]
-        det = h11 * h22 - h12 * h21
-        nd = (h11 < 0) & (det > 0)
+        return grad, 0.5 * (f_uu + np.swapaxes(f_uu, -1, -2)), ~at_apex & ~at_kink
+    # x-chart: Z_x = d(Ku)/dx = sa s [[0, -1], [1, 0], [0, 0]]; P Z_x / |z| by columns, f_xx = -Z_x^T P Z_x / |z|
+    ssa = sa * s
+    f_x = np.empty((N, m, 2))
+    np.subtract(a1, h1 * ssa, out=f_x[..., 0])
+    np.add(a2, h0 * ssa, out=f_x[..., 1])
+    nssa = -ssa
+    Q00, Q10, Q20 = P01[..., 0] * ssa * invF, P11[..., 0] * ssa * invF, P12[..., 0] * ssa * invF  # P Z_x[:, 0] / |z|
+    Q01, Q11, Q21 = P00[..., 0] * nssa * invF, P01[..., 0] * nssa * invF, P02[..., 0] * nssa * invF  # P Z_x[:, 1] / |z|
+    f_xx = np.empty((N, m, 2, 2))
+    h11, h12, h21, h22 = f_xx[..., 0, 0], f_xx[..., 0, 1], f_xx[..., 1, 0], f_xx[..., 1, 1]
+    np.negative(ssa * Q10, out=h11)
+    np.negative(ssa * Q11, out=h12)
+    np.negative(nssa * Q00, out=h21)
+    np.negative(nssa * Q01, out=h22)
+    f_ux = np.empty((N, m, 6, 2))
+    np.subtract(R1 - (h1 * sa)[..., None] * R5, K0 * Q00[..., None] + K1 * Q10[..., None] + K2 * Q20[..., None],
+                out=f_ux[..., 0])
+    np.subtract(R2 - (-(h0 * sa))[..., None] * R5, K0 * Q01[..., None] + K1 * Q11[..., None] + K2 * Q21[..., None],
+                out=f_ux[..., 1])
+    on_circle = x1 * x1 + x2 * x2 >= rho * rho * (1 - 1e-10)
+    # the circle: chart theta, x' = v = J x, x'' = -x
+    v = np.empty((N, m, 2))
+    np.negative(x2, out=v[..., 0])
+    v[..., 1] = x1
+    f_tt = np.einsum("nmc,nmcd,nmd->nm", v, f_xx, v) - (f_x[..., 0] * x1 + f_x[..., 1] * x2)
+    f_ut = f_ux[..., 0] * v[..., 0, None] + f_ux[..., 1] * x1[..., None]
+    sft = np.where(f_tt < 0, f_tt, -1.0)
+    hess = f_uu - f_ut[..., :, None] * f_ut[..., None, :] / sft[..., None, None]
+    # inside: the 2 x 2 chart
+    det = h11 * h22 - h12 * h21
+    nd = (h11 < 0) & (det > 0)
+    inside = ~on_circle
+    if inside.any():
         sdet = np.where(nd, det, 1.0)
-        inv = np.stack([np.stack([h22, -h12], -1), np.stack([-h21, h11], -1)], -2) / sdet[..., None, None]
+        inv = np.empty((N, m, 2, 2))
+        np.divide(h22, sdet, out=inv[..., 0, 0])
+        np.divide(-h12, sdet, out=inv[..., 0, 1])
+        np.divide(-h21, sdet, out=inv[..., 1, 0])
+        np.divide(h11, sdet, out=inv[..., 1, 1])
         h_in = f_uu - np.einsum("nmjc,nmcd,nmkd->nmjk", f_ux, inv, f_ux)
-        # a hard contact at its apex inside: g = a0 + (a2 b1 - a1 b2) / s
-        apex = at_apex & (D.code == 1) & ~on_circle
+        hess = np.where(on_circle[..., None, None], hess, h_in)
+    # a hard contact at its apex inside: g = a0 + (a2 b1 - a1 b2) / s
+    apex = at_apex & (D.code == 1) & inside
+    # SFCl at its kink inside the disc: the maximiser is x_a + (mu_s / mu) a / |a| on the kink circle
+    # |x - x_a| = mu_s / mu about the apex x_a (the spin branch is linear inside it, the cone
+    # branch falls faster than a^T x outside it when |a| < mu |s|), so
+    # g = a0 + (a2 b1 - a1 b2) / s + (mu_s / mu) |a| - mu_s |s|, smooth where |a| > 0
+    na = np.hypot(a1, a2)
+    kink_in = at_kink & inside & (na > 1e-12 * scale_F) & (np.abs(s) > 1e-12 * scale_F)
+    if apex.any() or kink_in.any():
         s_safe = np.where(np.abs(s) > 0, s, 1.0)
         Nq = a2 * b1 - a1 * b2
         dN = b1[..., None] * R2 + a2[..., None] * R3 - b2[..., None] * R1 - a1[..., None] * R4
-        ddN = np.einsum("mi,mj->mij", R2, R3) - np.einsum("mi,mj->mij", R1, R4)
+        ddN = R2[:, :, None] * R3[:, None, :] - R1[:, :, None] * R4[:, None, :]
         ddN = ddN + ddN.transpose(0, 2, 1)
         i1, i2, i3 = 1.0 / s_safe, 1.0 / s_safe ** 2, 2.0 * Nq / s_safe ** 3
         g_apex = R0 + dN * i1[..., None] - (Nq * i2)[..., None] * R5
         RR = R5[:, :, None] * R5[:, None, :]
         h_apex = (ddN * i1[..., None, None] - (dN[..., :, None] * R5[:, None, :] + R5[:, :, None] * dN[..., None, :]) * i2[..., None, None]
                   + i3[..., None, None] * RR)
-        # SFCl at its kink inside the disc: the maximiser is x_a + (mu_s / mu) a / |a| on the kink circle
-        # |x - x_a| = mu_s / mu about the apex x_a (the spin branch is linear inside it, the cone
-        # branch falls faster than a^T x outside it when |a| < mu |s|), so
-        # g = a0 + (a2 b1 - a1 b2) / s + (mu_s / mu) |a| - mu_s |s|, smooth where |a| > 0
-        na = np.hypot(a1, a2)
-        kink_in = at_kink & ~on_circle & (na > 1e-12 * scale_F) & (np.abs(s) > 1e-12 * scale_F)
-        ratio = np.where(D.alpha > 0, D.spin_l / np.sqrt(np.where(D.alpha > 0, D.alpha, 1.0)), 0.0)
-        ina = 1.0 / np.where(kink_in, na, 1.0)
-        ga = a1[..., None] * R1 + a2[..., None] * R2  # grad of |a|^2 / 2
-        sgn = np.sign(s)
-        g_kink = g_apex + (ratio * ina)[..., None] * ga - (D.spin_l * sgn)[..., None] * R5
-        RA = np.einsum("mi,mj->mij", R1, R1) + np.einsum("mi,mj->mij", R2, R2)
-        h_kink = h_apex + (ratio * ina)[..., None, None] * (RA - ga[..., :, None] * ga[..., None, :] * (ina * ina)[..., None, None])
         grad = np.where(apex[..., None], g_apex, grad)
-        grad = np.where(kink_in[..., None], g_kink, grad)
-        hess = np.where(on_circle[..., None, None], h_circ, h_in)
         hess = np.where(apex[..., None, None], h_apex, hess)
-        hess = np.where(kink_in[..., None, None], h_kink, hess)
-        smooth = np.where(on_circle, (f_tt < 0) & ~at_apex, nd | apex)
-        smooth &= ~(apex & (np.abs(s) <= 1e-12 * scale_F))
-        # SFCl elsewhere at its kink (both branches of the max equal): not twice differentiable
-        smooth = np.where(kink_in, True, smooth & ~at_kink)
+        if kink_in.any():
+            ratio = np.where(D.alpha > 0, D.spin_l / np.sqrt(np.where(D.alpha > 0, D.alpha, 1.0)), 0.0)
+            ina = 1.0 / np.where(kink_in, na, 1.0)
+            ga = a1[..., None] * R1 + a2[..., None] * R2  # grad of |a|^2 / 2
+            g_kink = g_apex + (ratio * ina)[..., None] * ga - (D.spin_l * np.sign(s))[..., None] * R5
+            RA = R1[:, :, None] * R1[:, None, :] + R2[:, :, None] * R2[:, None, :]
+            h_kink = h_apex + (ratio * ina)[..., None, None] * (RA - ga[..., :, None] * ga[..., None, :] * (ina * ina)[..., None, None])
+            grad = np.where(kink_in[..., None], g_kink, grad)
+            hess = np.where(kink_in[..., None, None], h_kink, hess)
+    smooth = np.where(on_circle, (f_tt < 0) & ~at_apex, nd | apex)
+    smooth &= ~(apex & (np.abs(s) <= 1e-12 * scale_F))
+    # SFCl elsewhere at its kink (both branches of the max equal): not twice differentiable
+    smooth = np.where(kink_in, True, smooth & ~at_kink)
     return grad, 0.5 * (hess + np.swapaxes(hess, -1, -2)), smooth
 
 
@@ -397,18 +441,18 @@ def _tangent_bases(U: np.ndarray) -> np.ndarray:
     return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
 
 
-def _support_kkt(g: np.ndarray, Kr: np.ndarray, W: np.ndarray):
+def _support_kkt(g: np.ndarray, Kb: np.ndarray, W: np.ndarray):
     """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean):
-    lambda (N, k) (zero off the support) and tau (N,)."""
+    lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1) is the bordered
+    matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and columns on the
+    support, the identity off it."""
     N, k = g.shape
-    Wf = W.astype(float)
-    M = np.zeros((N, k + 1, k + 1))
-    M[:, :k, :k] = Kr * (Wf[:, :, None] * Wf[:, None, :])
-    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - Wf  # the identity off the support
-    M[:, :k, k] = -Wf
-    M[:, k, :k] = Wf
+    We = np.ones((N, k + 1))
+    We[:, :k] = W
+    M = Kb * (We[:, :, None] * We[:, None, :])
+    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - We[:, :k]  # the identity off the support
     rhs = np.empty((N, k + 1, 1))
-    rhs[:, :k, 0] = -g * Wf
+    np.multiply(-g, We[:, :k], out=rhs[:, :k, 0])
     rhs[:, k, 0] = 1.0
     try:
         sol = np.linalg.solve(M, rhs)[..., 0]
@@ -427,34 +471,39 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     idx = np.arange(k)
     Kr = Kq.copy()
     Kr[:, idx, idx] += 1e-13 * np.maximum(np.max(np.diagonal(Kq, axis1=1, axis2=2), axis=1), 1e-300)[:, None]
+    Kb = np.zeros((N, k + 1, k + 1))  # bordered: [[Kr, -1], [1, 0]]
+    Kb[:, :k, :k] = Kr
+    Kb[:, :k, k] = -1.0
+    Kb[:, k, :k] = 1.0
     gs = np.maximum(np.max(np.abs(g), axis=1), 1e-300)
-    vertex = np.zeros((N, k), dtype=bool)
-    vertex[rows, np.argmin(g, axis=1)] = True
+    vmin = np.argmin(g, axis=1)
     W = guess & True
-    W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
+    empty = ~W.any(axis=1)
+    W[rows[empty], vmin[empty]] = True
     # a feasible start: drop the most negative multiplier of the guess until its solution is
     # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
     for _ in range(k):
-        cand, tau = _support_kkt(g, Kr, W)
+        cand, tau = _support_kkt(g, Kb, W)
         bad = np.where(W, cand, np.inf)
         jn = np.argmin(bad, axis=1)
         neg = bad[rows, jn] < -tol
         if not neg.any():
             break
         W[rows[neg], jn[neg]] = False
-        W[~W.any(axis=1)] = vertex[~W.any(axis=1)]
+        empty = ~W.any(axis=1)
+        W[rows[empty], vmin[empty]] = True
     else:
-        cand, tau = _support_kkt(g, Kr, W)
+        cand, tau = _support_kkt(g, Kb, W)
     lam = np.where(W, np.maximum(cand, 0.0), 0.0)
     done = np.zeros(N, dtype=bool)
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):
         if step:
-            cand, tau = _support_kkt(g, Kr, W)
-        okW = np.all(np.where(W, cand >= -tol, True), axis=1) & ~done
+            cand, tau = _support_kkt(g, Kb, W)
+        okW = ~(W & ~(cand >= -tol)).any(axis=1) & ~done
         lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
         mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
-        mult = np.where(W, np.inf, mult)
+        mult[W] = np.inf
         j = np.argmin(mult, axis=1)
         opt = okW & (mult[rows, j] >= -tol * gs)
         tau_f = np.where(opt, tau, tau_f)
