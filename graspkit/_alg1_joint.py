@@ -52,7 +52,7 @@ import numpy as np
 
 from ._barrier import _tangent_basis
 
-__all__ = ["JointData", "JointResult", "joint_data", "joint_maximize", "joint_maximize_many"]
+__all__ = ["JointData", "JointResult", "barrier_parameter", "joint_data", "joint_maximize", "joint_maximize_many"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,18 +157,25 @@ def _disc_slack(X, rho2):
 
 def _barrier_value(D: JointData, u, X, t, tau, rho2) -> float | None:
     """The barrier objective, or None outside its domain (a cone's w <= 0 included)."""
-    _, _, w, _, _, s = _slacks(D, u, X, t)
+    return _valued_slacks(D, u, X, t, tau, rho2)[0]
+
+
+def _valued_slacks(D: JointData, u, X, t, tau, rho2):
+    """:func:`_barrier_value` and the :func:`_slacks` it was computed from (reused by the derivatives
+    at an accepted point)."""
+    sl = _slacks(D, u, X, t)
+    w, s = sl[2], sl[5]
     q = _disc_slack(X, rho2)
     if w.min() <= 0 or s.min() <= 0 or q.min() <= 0:
-        return None
-    return t + tau * (float(np.log(s).sum()) + float(np.log(q).sum()))
+        return None, sl
+    return t + tau * (float(np.log(s).sum()) + float(np.log(q).sum())), sl
 
 
-def _row_derivatives(D: JointData, u, X, t):
+def _row_derivatives(D: JointData, u, X, t, slacks=None):
     """Per row, in the local variables z = (u (6), x_i (2), t): the barrier argument s, its gradient
-    (J, 9) and Hessian (J, 9, 9)."""
+    (J, 9) and Hessian (J, 9, 9); ``slacks``: those of (u, X, t) if already computed."""
     J = len(D.contact)
-    xt, nx, w, vx, v, s = _slacks(D, u, X, t)
+    xt, nx, w, vx, v, s = _slacks(D, u, X, t) if slacks is None else slacks
     gw = np.zeros((J, 9))
     gw[:, :6] = nx
     gw[:, 6:8] = np.einsum("jab,a->jb", D.normal[:, :, 1:], u)
@@ -184,16 +191,20 @@ def _row_derivatives(D: JointData, u, X, t):
     Hs = np.zeros((J, 9, 9))
     Hs[:, :6, 6:8] = cross
     Hs[:, 6:8, :6] = np.transpose(cross, (0, 2, 1))
-    outer = 2 * np.einsum("jn,jm->jnm", gw, gw) - 2 * np.einsum("jkn,jkm->jnm", gv, gv)
+    outer = 2 * (gw[:, :, None] * gw[:, None, :]) - 2 * np.einsum("jkn,jkm->jnm", gv, gv)
     Hs += np.where(soc[:, None, None], outer, 0.0)
     return s, gs, Hs
 
 
-def _barrier_derivatives(D: JointData, u, X, t, tau, rho2):
+_I2R = np.array([[0, 0], [1, 1]])  # row and column offsets within a 2 x 2 block
+_I2C = _I2R.T
+
+
+def _barrier_derivatives(D: JointData, u, X, t, tau, rho2, slacks=None):
     """Ambient gradient and Hessian of the barrier objective in (u, x_1, .., x_m, t)."""
-    s, gs, Hs = _row_derivatives(D, u, X, t)
+    s, gs, Hs = _row_derivatives(D, u, X, t, slacks)
     dlog = gs / s[:, None]
-    Hloc = tau * (Hs / s[:, None, None] - np.einsum("jn,jm->jnm", dlog, dlog))
+    Hloc = tau * (Hs / s[:, None, None] - dlog[:, :, None] * dlog[:, None, :])
     gloc = tau * dlog
     m, E = D.m, D.owner
     xs = slice(6, 6 + 2 * m)
@@ -214,9 +225,9 @@ def _barrier_derivatives(D: JointData, u, X, t, tau, rho2):
     gq = -2 * X / q[:, None]
     grad[xs] += tau * gq.ravel()
     hxx = np.einsum("ij,jab->iab", E, Hloc[:, 6:8, 6:8])
-    hxx += tau * (-2 * np.eye(2)[None] / q[:, None, None] - np.einsum("ia,ib->iab", gq, gq))
-    for i in range(m):
-        hess[6 + 2 * i:8 + 2 * i, 6 + 2 * i:8 + 2 * i] = hxx[i]
+    hxx += tau * (-2 * np.eye(2)[None] / q[:, None, None] - gq[:, :, None] * gq[:, None, :])
+    blk = 6 + 2 * np.arange(m)[:, None, None]  # the 2 x 2 diagonal blocks of the offsets
+    hess[blk + _I2R, blk + _I2C] = hxx
     return grad, hess
 
 
@@ -238,9 +249,9 @@ def _newton_direction(grad, hess, u, floor):
 def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
     """Newton steps on the barrier at weight ``tau`` until the decrement is below ``tol``; returns
     (u, X, t, iterations)."""
-    f0 = _barrier_value(D, u, X, t, tau, rho2)
+    f0, sl = _valued_slacks(D, u, X, t, tau, rho2)
     for it in range(max_iter):
-        grad, hess = _barrier_derivatives(D, u, X, t, tau, rho2)
+        grad, hess = _barrier_derivatives(D, u, X, t, tau, rho2, sl)
         if not (np.isfinite(grad).all() and np.isfinite(hess).all()):  # a degenerate point: stop there
             return u, X, t, it
         dz, dec = _newton_direction(grad, hess, u, floor)
@@ -252,13 +263,13 @@ def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
             un = un / np.linalg.norm(un)
             Xn = X + step * dz[6:-1].reshape(D.m, 2)
             tn = t + step * dz[-1]
-            fn = _barrier_value(D, un, Xn, tn, tau, rho2)
+            fn, sn = _valued_slacks(D, un, Xn, tn, tau, rho2)
             if fn is not None and (fn >= f0 + 0.25 * step * dec or (step < 1e-12 and fn >= f0)):
                 break
             step *= 0.5
         else:
             return u, X, t, it
-        u, X, t, f0 = un, Xn, tn, fn
+        u, X, t, f0, sl = un, Xn, tn, fn, sn
     return u, X, t, max_iter
 
 
@@ -276,22 +287,43 @@ def _start(D: JointData, u0, X0, rho: float, tau: float, shrink: float):
     return u, X, t
 
 
+def barrier_parameter(D: JointData) -> int:
+    r"""The barrier parameter :math:`\vartheta` of the joint problem's log barrier: 2 per second-order
+    cone (:math:`\log(w^2 - \|v\|^2)`), 1 per half-space and per disc (:math:`\log(\rho^2 - \|x_i\|^2)`,
+    one quadratic inequality).  On the central path of a concave program :math:`\max t` the point at
+    weight :math:`\tau` is within :math:`\vartheta\tau` of the optimal value."""
+    return int(2 * np.count_nonzero(D.soc) + np.count_nonzero(~D.soc) + D.m)
+
+
 def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0: float = 1e-4, tau_min: float = 1e-13,
                         tau_factor: float = 10.0, stage_tol: float = 1e-2, floor: float = 1e-6, max_iter: int = 60,
-                        shrink: float = 1e-6, merge: float = 1e-5, known=(), meet: float = 1e-4) -> list[JointResult | None]:
-    """:func:`joint_maximize` from several starts (rows of ``U0`` (N, 6), ``X0`` (N, m, 2)), stage by
+                        shrink: float = 1e-6, merge: float = 1e-5, known=(), meet: float = 1e-4,
+                        bar: float | None = None) -> list[JointResult | None]:
+    r""":func:`joint_maximize` from several starts (rows of ``U0`` (N, 6), ``X0`` (N, m, 2)), stage by
     stage: after each stage a lane within ``merge`` (in ``u``, and relative to ``rho`` in every offset)
     of an earlier lane at the same weight follows the same central path from there on, and is
     dropped (its entry in the returned list is None); a lane that reaches a stage's ``max_iter``
     crawls (shifted steps along a ridge) and stops where it is (``stalled``: on seeded grasps 0-59
     that changed no value, and cut seeded grasp 10 at rho = 1.5 from 1.9 s to 0.4 s); a lane within
     ``meet`` of a motion in ``known`` (the caller's converged end points, their values recorded) is
-    dropped too."""
+    dropped too.
+
+    ``bar``: a value the caller has attained (None: no such cut).  After a stage at weight ``tau`` a lane whose ``t`` plus
+    the barrier's gap :math:`\vartheta\tau` (:func:`barrier_parameter`) is below the bar, or below an
+    other lane's ``t`` (attained too: ``t <= min_i zeta_i(u, x_i)``), cannot end above it and is
+    dropped.  The gap is the bound of a concave program, here one of the local problem along the
+    central path, which the Newton stages follow from the first stage on: the gains in ``t`` from the
+    end of the first stage to the end measured 7-10 tau (the wedge at rho 0.5-3, seeded grasps 103 at
+    rho 0.5, 139 at 1.5, 155 at 0.5) against gaps of 16-21 tau.  On the wedge the lanes from the
+    starts the SQP stalled at (2.9e-3 .. 5.2e-3 x scale below its best) are dropped after the first
+    stage at rho 0.5 and 3 (zeta*(0.5) warm 60 -> 44 ms); the lanes on grasps 103, 139, 155 that
+    reach the stronger search's value are never below the bar."""
     rho2 = rho * rho
     tau = tau0 * scale
     lanes = [list(_start(D, u0, x0, rho, tau, shrink)) + [0] for u0, x0 in zip(U0, X0)]
     live = list(range(len(lanes)))
     done: list[int] = []  # lanes stopped at a stage's iteration limit (a crawl): their current points
+    theta = barrier_parameter(D)
     while True:
         last = tau <= tau_min * scale * (1.0 + 1e-9)
         tol = 1e-15 * scale if last else stage_tol * tau
@@ -302,9 +334,13 @@ def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0:
             lanes[k] = [u, X, t, n + it]
             if it >= max_iter:
                 stalled.append(k)
+        if bar is not None:
+            bar = max([bar] + [float(lanes[k][2]) for k in live])
         kept: list[int] = []
         for k in live:
             if k in stalled or any(np.abs(lanes[k][0] - e).max() <= meet for e in known):
+                continue
+            if bar is not None and not last and lanes[k][2] + theta * tau < bar:
                 continue
             u, X = lanes[k][0], lanes[k][1]
             if not any(np.abs(u - lanes[j][0]).max() <= merge and np.abs(X - lanes[j][1]).max() <= merge * rho for j in kept):

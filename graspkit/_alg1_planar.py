@@ -441,19 +441,19 @@ def _tangent_bases(U: np.ndarray) -> np.ndarray:
     return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
 
 
-def _support_kkt(g: np.ndarray, Kb: np.ndarray, W: np.ndarray):
-    """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean):
-    lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1) is the bordered
-    matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and columns on the
-    support, the identity off it."""
-    N, k = g.shape
+def _support_kkt(ng: np.ndarray, Kb: np.ndarray, W: np.ndarray):
+    """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean), given
+    ``ng`` = -g (N, k): lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1)
+    is the bordered matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and
+    columns on the support, the identity off it."""
+    N, k = ng.shape
     We = np.ones((N, k + 1))
-    We[:, :k] = W
+    Wk = We[:, :k]
+    Wk[...] = W
     M = Kb * (We[:, :, None] * We[:, None, :])
-    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - We[:, :k]  # the identity off the support
-    rhs = np.empty((N, k + 1, 1))
-    np.multiply(-g, We[:, :k], out=rhs[:, :k, 0])
-    rhs[:, k, 0] = 1.0
+    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - Wk  # the identity off the support
+    rhs = np.ones((N, k + 1, 1))
+    np.multiply(ng, Wk, out=rhs[:, :k, 0])
     try:
         sol = np.linalg.solve(M, rhs)[..., 0]
     except np.linalg.LinAlgError:  # a singular support: least squares
@@ -475,7 +475,8 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     Kb[:, :k, :k] = Kr
     Kb[:, :k, k] = -1.0
     Kb[:, k, :k] = 1.0
-    gs = np.maximum(np.max(np.abs(g), axis=1), 1e-300)
+    ng = -g
+    thr = -tol * np.maximum(np.max(np.abs(g), axis=1), 1e-300)
     vmin = np.argmin(g, axis=1)
     W = guess & True
     empty = ~W.any(axis=1)
@@ -483,7 +484,7 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     # a feasible start: drop the most negative multiplier of the guess until its solution is
     # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
     for _ in range(k):
-        cand, tau = _support_kkt(g, Kb, W)
+        cand, tau = _support_kkt(ng, Kb, W)
         bad = np.where(W, cand, np.inf)
         jn = np.argmin(bad, axis=1)
         neg = bad[rows, jn] < -tol
@@ -493,25 +494,24 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
         empty = ~W.any(axis=1)
         W[rows[empty], vmin[empty]] = True
     else:
-        cand, tau = _support_kkt(g, Kb, W)
+        cand, tau = _support_kkt(ng, Kb, W)
     lam = np.where(W, np.maximum(cand, 0.0), 0.0)
-    done = np.zeros(N, dtype=bool)
+    live = np.ones(N, dtype=bool)  # not done
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):
         if step:
-            cand, tau = _support_kkt(g, Kb, W)
-        okW = ~(W & ~(cand >= -tol)).any(axis=1) & ~done
+            cand, tau = _support_kkt(ng, Kb, W)
+        okW = (~W | (cand >= -tol)).all(axis=1) & live
         lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
         mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
         mult[W] = np.inf
         j = np.argmin(mult, axis=1)
-        opt = okW & (mult[rows, j] >= -tol * gs)
+        opt = okW & (mult[rows, j] >= thr)
         tau_f = np.where(opt, tau, tau_f)
-        done |= opt
-        add = okW & ~opt
-        W[rows[add], j[add]] = True
+        live &= ~opt
+        W[rows, j] |= okW & ~opt  # add the most negative multiplier
         # not feasible on W: move towards its solution until a component reaches 0, drop it
-        back = ~okW & ~done
+        back = live & ~okW
         if back.any():
             dlt = cand - lam
             neg = W & (dlt < 0)
@@ -522,9 +522,9 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
             moved[rows, j2] = 0.0
             lam = np.where(back[:, None], moved, lam)
             W[rows[back], j2[back]] = False
-        if done.all():
+        if not live.any():
             break
-    tau_f = np.where(done, tau_f, tau)
+    tau_f = np.where(live, tau, tau_f)
     lam = np.where(W, lam, 0.0)
     return lam / np.maximum(lam.sum(axis=1), 1e-300)[:, None], tau_f
 

@@ -998,6 +998,9 @@ _PLANAR_NONSMOOTH = "joint"
 #: distance below the best: seeded grasp 103 at rho = 0.5, three starts stalled 3.6e-3 .. 3.3e-2 x
 #: scale below the converged -0.3973977 each reach -0.3915803 (the stronger search's value), grasp
 #: 139 at 1.5 and 155 at 0.5 (bench/check_alg1_global.py --grasps 100-179) rise by 3.9e-3 and 2.5e-3.
+#: The joint lanes that cannot end above the best value already attained (their ``t`` plus the
+#: barrier's gap below it after a stage: ``bar`` of graspkit._alg1_joint.joint_maximize_many) stop
+#: there: on the wedge the stalled starts' lanes at rho 0.5 and 3 after their first stage.
 _JOINT_BAND = 1e-3
 #: ... and only when its SQP end point is farther than this (a distance of unit motions) from every
 #: converged end point: on the wedge at rho = 2 and 3 the dropped start's end is 0.047 and 0.083 from
@@ -1020,10 +1023,11 @@ def _joint(P: _Problem):
     return D
 
 
-def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndarray] = ()) -> list:
+def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndarray] = (), bar: float | None = None) -> list:
     """The joint local solves of eq. (40) (:func:`graspkit._alg1_joint.joint_maximize_many`) from the
     ``starts`` (motion, offsets or None for the worst ones), side by side (a lane that meets another
-    is dropped, so is one that reaches a motion in ``known``), from each starting weight of
+    is dropped, so is one that reaches a motion in ``known``, or one whose barrier gap says it cannot
+    end above ``bar``, a value already attained, or above another lane), from each starting weight of
     ``_JOINT_TAU0``; then the exact inner maxima at their
     motions: a list of (u, value, g, x), the value the one attained (min_i exact g_i(u)), not the
     solver's."""
@@ -1034,8 +1038,8 @@ def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndar
         X0[need] = _margins(P, U0[need], rho)[1]
     ends = []
     for tau0 in _JOINT_TAU0:
-        ends += [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), U0, X0, rho, P.scale, tau0=tau0, known=known)
-                 if r is not None]
+        ends += [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), U0, X0, rho, P.scale, tau0=tau0, known=known,
+                                                              bar=bar) if r is not None]
     if not ends:
         return []
     G, X = _margins(P, np.array(ends), rho)
@@ -1086,7 +1090,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     if not loose:
         return best, ends, [], method
     try:
-        polished = _joint_polish(P, rho, loose, ends)
+        polished = _joint_polish(P, rho, loose, ends, best[1] if best is not None else -np.inf)
     except np.linalg.LinAlgError:  # pragma: no cover - not met on grasps 0-59; the former polish instead
         return best, ends, [u for u, _ in loose], method + "+alternating-ascent"
     for cand in polished:

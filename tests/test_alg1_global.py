@@ -115,3 +115,36 @@ def test_stalled_sqp_starts_are_polished_by_the_joint_solver_grasp_103():
     k = int(stalled[np.argmax(sq.value[stalled])])
     best = max(v for _, v, _, _ in R._joint_polish(P, 0.5, [(sq.u[k], sq.x[k])]))
     assert best >= strong - 1e-9
+
+
+def test_joint_lanes_below_the_bar_are_dropped_and_the_others_unchanged_grasp_103():
+    # graspkit._alg1_joint.joint_maximize_many(bar=...): after a stage at weight tau a lane whose t plus
+    # the barrier's gap theta * tau is below a value already attained stops.  Grasp 103 at rho 0.5, the
+    # starts the SQP stalled at, the bar its converged value: the lane that ends at -0.5048 (below the
+    # bar) is dropped, the others end where they end without the bar, bit for bit, at -0.3915803
+    from graspkit import _alg1_joint as J
+    from graspkit import _alg1_planar as A
+    from graspkit import robustness as R
+
+    grasp, regs = R._resolve(seeded_planar_face_grasp(103))
+    P = R._problem(grasp, regs, 1.0, 0.5)
+    P.seeds["nominal"] = R._nominal_closure(P).motion[None]
+    U = np.vstack([R._sphere_sample(1500, np.random.default_rng(20050404)), R._sphere_sample(200, np.random.default_rng(0)),
+                   P.seeds["nominal"], R._structural_seed(P, 0.5)])
+    sq = A.sqp(R._face_data(P), U[R._screen(P, U, 0.5, 6)], 0.5, P.scale, meet=R._SQP_MEET)
+    bar = float(sq.value[sq.converged].max())
+    k = np.flatnonzero(sq.stalled)
+    D = R._joint(P)
+    free = J.joint_maximize_many(D, sq.u[k], sq.x[k], 0.5, P.scale)
+    cut = J.joint_maximize_many(D, sq.u[k], sq.x[k], 0.5, P.scale, bar=bar)
+
+    def value(r):
+        return float(R._margins(P, r.u[None], 0.5)[0].min())
+
+    dropped = [j for j in range(len(k)) if cut[j] is None and free[j] is not None]
+    assert dropped and all(value(free[j]) < bar for j in dropped)
+    for a, b in zip(free, cut):
+        if b is not None:
+            assert a is not None and np.array_equal(a.u, b.u) and a.t == b.t
+    assert max(value(r) for r in cut if r is not None) == max(value(r) for r in free if r is not None)
+    assert max(value(r) for r in cut if r is not None) == pytest.approx(-0.3915803, abs=1e-6)
