@@ -308,10 +308,10 @@ def joint_maximize_many(D: JointData, U0, X0, rho: float, scale: float, *, tau0:
     ``meet`` of a motion in ``known`` (the caller's converged end points, their values recorded) is
     dropped too.
 
-    ``bar``: a value the caller has attained (None: no such cut).  After a stage at weight ``tau`` a lane whose ``t`` plus
-    the barrier's gap :math:`\vartheta\tau` (:func:`barrier_parameter`) is below the bar, or below an
-    other lane's ``t`` (attained too: ``t <= min_i zeta_i(u, x_i)``), cannot end above it and is
-    dropped.  The gap is the bound of a concave program, here one of the local problem along the
+    ``bar``: a value the caller has attained (None: no such cut).  After a stage at weight ``tau`` a
+    lane whose ``t`` plus the barrier's gap :math:`\vartheta\tau` (:func:`barrier_parameter`) is below
+    the bar, or below another lane's ``t`` (attained too: ``t <= min_i zeta_i(u, x_i)``), cannot end
+    above it and is dropped.  The gap is the bound of a concave program, here one of the local problem along the
     central path, which the Newton stages follow from the first stage on: the gains in ``t`` from the
     end of the first stage to the end measured 7-10 tau (the wedge at rho 0.5-3, seeded grasps 103 at
     rho 0.5, 139 at 1.5, 155 at 0.5) against gaps of 16-21 tau.  On the wedge the lanes from the

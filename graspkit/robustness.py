@@ -1000,7 +1000,11 @@ _PLANAR_NONSMOOTH = "joint"
 #: 139 at 1.5 and 155 at 0.5 (bench/check_alg1_global.py --grasps 100-179) rise by 3.9e-3 and 2.5e-3.
 #: The joint lanes that cannot end above the best value already attained (their ``t`` plus the
 #: barrier's gap below it after a stage: ``bar`` of graspkit._alg1_joint.joint_maximize_many) stop
-#: there: on the wedge the stalled starts' lanes at rho 0.5 and 3 after their first stage.
+#: there: on the wedge the stalled starts' lanes at rho 0.5 and 3 after their first stage.  At rho 1
+#: and 2 the stalled start's lane climbs to the converged end point and is dropped there (``known``);
+#: stopping such lanes earlier, once their distance to a known end falls with the weight, would save
+#: 401 of the 111,569 joint iterations of the 296 joint polishes in 426 cases (the wedge at its six
+#: radii, seeded grasps 0-59 and 100-179 at rho 0.5, 1.5, 2.5; /tmp trace, not shipped): not done.
 _JOINT_BAND = 1e-3
 #: ... and only when its SQP end point is farther than this (a distance of unit motions) from every
 #: converged end point: on the wedge at rho = 2 and 3 the dropped start's end is 0.047 and 0.083 from
