@@ -1674,6 +1674,13 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
         P /= np.linalg.norm(P, axis=1, keepdims=True)
         if (friction_lower_bound(D, P) > stop_at).all():
             continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
+        if held_axis_infeasible(D, P, np.array([i, j]), min(stop_at, cap)).all():
+            # no rotation about an axis through both (moved by at most min(stop_at, cap)) is consistent at any
+            # direction of P, so axis_v has no point there with v <= stop_at (its zeta >= -1e-12 matches the
+            # screen's 1e-12 margin) and the caller polishes only v <= stop_at: the pair adds nothing (the
+            # wedge's only pair, whose 9 SOCPs were a sixth of its search).  All or nothing, so that a solved
+            # batch keeps its shape (its bits)
+            continue
         S = np.zeros(D.m, dtype=bool)
         S[[i, j]] = True
         solves += len(P)
