@@ -409,7 +409,7 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
         # damped step (Armijo on the barrier objective; infeasible trials are +inf)
         a0 = np.minimum(1.0, 0.99 * _max_step(s, ds, cones))
 
-        def fun(al, idx=None, s=s, ds=ds, za=za, dz=dz, ta=ta, a0=a0):  # al (K, N): trials at al * a0
+        def fun(al, idx=None, s=s, ds=ds, za=za, dz=dz, ta=ta, a0=a0):  # al (K, 1): trials at al * a0
             if idx is not None:
                 s, ds, za, dz, ta, a0 = s[idx], ds[idx], za[idx], dz[idx], ta[idx], a0[idx]
             al = al * a0

@@ -459,12 +459,12 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
                       halvings: int = 60, f0: np.ndarray | None = None, subset: float = 0.0) -> np.ndarray:
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
-    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
-    (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
+    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, 1) (the same length for
+    every problem, broadcast against the problems' arrays) and returns (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
     steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
     same steps as one trial per call, in fewer (numpy-overhead bound) calls.
 
-    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (``al`` (K, len(idx)));
+    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (returning (K, len(idx)));
     a later call does so when at most ``subset`` times the problems still search (each problem's value
     depends on its own data only, so the steps are the same)."""
     N = len(dec)
@@ -478,7 +478,7 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
         k = min(first if j == 0 else chunk, halvings - j)
         al = _POW2[j:j + k]
         if j > 0 and left.size <= subset * N:
-            ft = fun(np.repeat(al[:, None], left.size, axis=1), left)
+            ft = fun(al[:, None], left)
             good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
             hit = good.any(0)
             alpha[left[hit]] = al[good.argmax(0)[hit]]
@@ -486,12 +486,12 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
             j += k
             continue
         if f0 is None:
-            A = np.zeros((k + 1, N))
-            A[1:] = al[:, None]
+            A = np.zeros((k + 1, 1))
+            A[1:, 0] = al
             ft = fun(A)
             f0, ft = ft[0], ft[1:]
         else:
-            ft = fun(np.repeat(al[:, None], N, axis=1))
+            ft = fun(al[:, None])
         good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
@@ -750,7 +750,7 @@ class _Batch:
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
 
-        def f(al):  # al (K, N): K trial lengths at once
+        def f(al):  # al (K, 1): K trial lengths at once
             Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
@@ -888,7 +888,6 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    nT, oT, tT = (np.ascontiguousarray(q.T) for q in (D.n, D.o, D.t))  # (3, m)
     mu2 = 2 * mu
     spinT = None if spin is None else spin.T  # (m, 1)
 
@@ -930,8 +929,8 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
         a2 = 2 * a
-        for j in range(3):
-            U[..., j] = a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])
+        # the three epsilon columns at once (the same elementwise operations as one column at a time)
+        U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
         U[..., 3] = -2 * a * F.gamma[:, None]
         U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
         U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
@@ -1019,7 +1018,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
                                                       (s, c1, c2, a, da, sb, b1, b2, F.lin))]
         line = (se, e1, e2, targ, dtg, th, dth, tau, F.sigma)
 
-        def barrier(al, idx=None):  # al (K, N): K trial lengths at once (of the problems idx, default all)
+        def barrier(al, idx=None):  # al (K, 1): K trial lengths at once (of the problems idx, default all)
             if idx is None:
                 qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = lineT, line
             else:
@@ -1030,21 +1029,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             aa = a_ + A * da_
             sbb = sb_ + A * (b1_ + A * b2_)
             see = se_ + al * (e1_ + al * e2_)
-            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
-                f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
-                f -= np.log(see)
-                if spin is not None:
-                    lin_ = qT[8]
-                    f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
+            # an argument <= 0: nan or +inf, infeasible (solve_v, the only caller, ignores those warnings)
+            f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
+            f -= np.log(see)
+            if spin is not None:
+                lin_ = qT[8]
+                f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
             ok = (f < np.inf) & (aa > 0).all(1) & (tg_ + al * dtg_ > 0)
             return np.where(ok, f + sig_ * (th_ + al * dth_) / tau_, np.inf)
 
         # barrier(0) from the current arguments (the same values: each trial argument at 0 is exact)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
-            f0 -= np.log(se)
-            if spin is not None:
-                f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
+        f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
+        f0 -= np.log(se)
+        if spin is not None:
+            f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
         f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
         alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
         alpha[done] = 0.0
