@@ -847,11 +847,15 @@ _TWO_EYE3 = 2 * np.eye(3)
 
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
+#: the prune of solve_v also bounds the least final value by the attained t of an unfinished phase-2 problem plus
+#: this many nu tau_min (its barrier bound), checked at the end (else solved again without it); False: off
+COARSE_EARLY_PRUNE = 2.0
 
 
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
-                 tau_stall=TAU_STALL, stage_limit=None, prune=None):
+                 tau_stall=TAU_STALL, stage_limit=None, prune=None, early_prune=None):
     N, m = len(phi), D.m
+    early_prune = COARSE_EARLY_PRUNE if early_prune is None else early_prune
     F = _Fixed(D, phi)
     nu = D.nu
     n_, o_, t_ = D.n.T, D.o.T, D.t.T
@@ -883,6 +887,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         lbv, pa, pb = np.asarray(prune[0], dtype=float), float(prune[1]), float(prune[2])
     pruned = np.zeros(N, dtype=bool)
     ub = np.inf  # the least value of a finished problem
+    ub_early = np.inf  # the least bound of unfinished problems a cut used (checked at the end)
     out_v, out_tau = np.full(N, np.inf), np.ones(N)
     out_e, out_x = np.zeros((N, 3)), np.zeros((N, m, 2))
     out_conv = np.zeros(N, dtype=bool)
@@ -1095,7 +1100,18 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if prune is not None:
             if fin.any():
                 ub = min(ub, float(th[fin].min()))
-            cut = ~done & (lbv > pa * ub + pb)
+            ub_cut = ub
+            live = (phase == 2) & ~done
+            if early_prune is not False and live.any():
+                # before (and besides) the finished ones: a phase-2 problem's t is attained (v <= t), and its
+                # final value is at most v + 2 nu tau_min (the barrier bound), so t + 2 nu tau_min bounds the
+                # least final value above as the finished values do, unless that problem is then pruned or
+                # left uncentred (stage_limit); whether the bound held is checked at the end (below).  On
+                # the wedge 130 of the 165 coarse problems stop at steps 9-12 instead of 117 at step 19
+                ub_cut = min(ub, float(th[live].min()) + early_prune * nu * tau_min)
+            cut = ~done & (lbv > pa * ub_cut + pb)
+            if ub_cut < ub and cut.any():
+                ub_early = min(ub_early, ub_cut)
             done |= cut
             pruned |= cut
         more = cen & ~done
@@ -1103,6 +1119,14 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
             stage_its[more] = 0
     flush(np.ones(N, dtype=bool))
+    if ub_early < np.inf and not (np.isfinite(out_v).any() and out_v[np.isfinite(out_v)].min() <= ub_early):
+        # an early cut used a bound below the least final value: the cut problems might have been local minima
+        # within the slack of it (the rule of search's coarse_slack needs ub >= that value), so solve again
+        # with the finished values only
+        again = _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm,
+                             tau_stall, stage_limit, prune, early_prune=False)
+        again.iterations += it
+        return again
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
 
@@ -1145,7 +1169,12 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
 
     ``prune = (lb, a, b)``: a problem whose lower bound ``lb`` (N,) of v exceeds ``a ub + b``, ``ub`` the least
     value of a problem finished so far, is stopped and reported ``v = inf`` (:func:`search`'s
-    ``coarse_slack``)."""
+    ``coarse_slack``).  ``ub`` is also bounded by the attained ``t`` of each unfinished phase-2 problem plus its
+    barrier bound ``2 nu tau_min`` (``COARSE_EARLY_PRUNE``: on the wedge the coarse batch of 1000 samples cuts 130
+    of its 165 problems at steps 9-12, against 117 at step 19 with the finished values alone, the first to
+    finish); when the least final value exceeds a bound a cut used (the problem it came from was pruned or
+    left uncentred later), the batch is solved again with the finished values only, so that every cut has
+    ``ub`` at least the least final value, as :func:`search` needs."""
     phi = np.asarray(phi, dtype=float)
     phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
@@ -1357,8 +1386,9 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     ``coarse_slack`` (``None``: off): only sample minima with a coarse value at most ``(1 + coarse_slack) vmin +
     2 nu coarse_tau`` are refined (the refinement abandons those far above the best after its first step,
     ``travel_rtol``), and a direction is dropped from the coarse batch (``v = inf``) once its
-    :func:`friction_lower_bound` exceeds that bound at the least finished value (``>= vmin``): it could not be
-    refined, nor change which neighbour is a local minimum that could (tests/test_coarse_prune.py).  On the
+    :func:`friction_lower_bound` exceeds that bound at the least finished value (``>= vmin``), or at an
+    unfinished problem's attained ``t`` plus its barrier bound when that is ``>= vmin`` (checked: :func:`solve_v`):
+    it could not be refined, nor change which neighbour is a local minimum that could (tests/test_coarse_prune.py).  On the
     wedge the bound is within 1 % of v on most directions: 23 coarse iterations instead of 35.  On seeded
     grasps 0-299 at kappa 1 and 2, rho_s within 1.4e-12 of the values without it, 1.31x less CPU in all."""
     seeds = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
