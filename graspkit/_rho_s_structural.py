@@ -347,10 +347,7 @@ def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
     c0 = np.einsum("nmk,mk->nm", _cross(phi[:, None, :], D.R0[None]), D.n)
     na = np.hypot(phi @ D.t.T, phi @ D.o.T)
     num = -(c0 @ D.rays.T)
-    den = na @ D.rays.T
-    pos = den > 1e-12
-    lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
-    return lb.max(1)
+    return _farkas_max(num, na @ D.rays.T)
 
 
 def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0) -> np.ndarray:
@@ -379,7 +376,15 @@ def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0)
     # x-gradient of d_n - mu xi . (d_o, d_t): (-phi.t, phi.o) - mu (xi_1 (0, -phi.n) + xi_2 (phi.n, 0))
     g = np.hypot(-pt - mu * xi[:, 1] * pn, po + mu * xi[:, 0] * pn)
     num = -(c @ D.frays.T) - E_BALL * D.fres
-    den = g @ D.frays.T
+    return _farkas_max(num, g @ D.frays.T)
+
+
+def _farkas_max(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Row maxima (N,) of the Farkas bounds ``num / den`` (N, V), ``inf`` where ``den <= 1e-12`` and ``num > 1e-9``,
+    ``-inf`` where ``den <= 1e-12`` otherwise (no bound).  When every ``den > 1e-12`` (the rule on the sample) the
+    quotients alone: the same values in fewer passes over the (N, V) arrays."""
+    if den.size and den.min() > 1e-12:
+        return (num / den).max(1)
     pos = den > 1e-12
     lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
     return lb.max(1)
@@ -533,6 +538,8 @@ class _Batch:
         self.p = 6 if joint else 4
         self.phi0 = phi0.copy()
         self.B = tangent_basis(phi0) if joint else None
+        self.has_spin = bool(D.spin_lin.any())
+        self._NOT = np.stack([D.n, D.o, D.t])  # (3, m, 3)
         # per-problem phase parameters: cone argument d_n - gamma * theta, ball argument beta * theta + T,
         # objective sigma * theta
         self.gamma = np.zeros(self.N)
@@ -588,7 +595,7 @@ class _Batch:
         k = p + 2
         a, y, lin, targ, phi, r, e = self._parts(g, x) if parts is None else parts
         ith = p - 1
-        spin = D.spin_lin.any()
+        spin = self.has_spin
         R = 8 if spin else 6
         pn = phi @ D.n.T
         po = phi @ D.o.T
@@ -613,7 +620,7 @@ class _Batch:
         if self.joint:
             B = self.B
             # r x n, r x o, r x t at once (N, 3, m, 3), each times B: the same products as one at a time
-            rB = _cross(r[:, None], np.stack([D.n, D.o, D.t])) @ B[:, None]
+            rB = _cross(r[:, None], self._NOT) @ B[:, None]
             V[..., 1, 3:5] = rB[:, 0]
             V[..., 2, 3:5] = D.mu[:, None] * rB[:, 1]
             V[..., 3, 3:5] = D.mu[:, None] * rB[:, 2]
@@ -696,9 +703,12 @@ class _Batch:
         # batch (numpy's eigh raised LinAlgError on its nan rows: seeded grasp 7 rotated, grasp 17 with
         # its contacts permuted); the line search accepts interior points only, so an active problem is
         # never there
-        bad = ~(np.isfinite(S).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1) & np.isfinite(HgxI).all(axis=(1, 2, 3))
-                & np.isfinite(gx).all(axis=(1, 2)))
-        if bad.any():
+        # (one finite sum: every entry finite, no problem is bad; else the per-problem test)
+        with np.errstate(invalid="ignore", over="ignore"):
+            fine = np.isfinite(S.sum() + rhs.sum() + HgxI.sum() + gx.sum())
+        bad = None if fine else ~(np.isfinite(S).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1)
+                                  & np.isfinite(HgxI).all(axis=(1, 2, 3)) & np.isfinite(gx).all(axis=(1, 2)))
+        if bad is not None and bad.any():
             S[bad] = np.eye(p)
             rhs[bad] = 0.0
             HgxI[bad] = 0.0
@@ -721,8 +731,9 @@ class _Batch:
         factors of the Newton directions (the predictor of :func:`refine`)."""
         P0 = self._parts(g, x)
         dg, dx, dec = self.newton(g, x, tau, P0)
-        dg[~active] = 0.0
-        dx[~active] = 0.0
+        idle = ~active
+        dg[idle] = 0.0
+        dx[idle] = 0.0
         decpos = np.maximum(dec, 0.0)
         if scale is not None:
             dg *= scale[:, None]
@@ -743,7 +754,7 @@ class _Batch:
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
-        has_spin = self.D.spin_lin.any()
+        has_spin = self.has_spin
         A, Y, Tq = quad(0), quad(1), quad(3)
         Lq = quad(2) if has_spin else None
         sig = self.sigma
@@ -772,7 +783,7 @@ class _Batch:
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
         alpha = _backtrack_trials(f, decpos, active)
-        alpha[~active] = 0.0
+        alpha[idle] = 0.0
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
 
