@@ -572,9 +572,12 @@ class _Batch:
         y[..., 0] = D.mu * qo
         y[..., 1] = D.mu * qt
         y[..., 2] = D.soc_mu_s * qs
-        lin = np.empty(a.shape + (2,))
-        lin[..., 0] = a - D.lin_mu_s * qs
-        lin[..., 1] = a + D.lin_mu_s * qs
+        if self.has_spin:
+            lin = np.empty(a.shape + (2,))
+            lin[..., 0] = a - D.lin_mu_s * qs
+            lin[..., 1] = a + D.lin_mu_s * qs
+        else:  # lin_mu_s = 0: both are a (read only where a contact is soft linear: nowhere)
+            lin = np.broadcast_to(a[..., None], a.shape + (2,))
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
