@@ -8,13 +8,17 @@ check=False)``) at 1000 and 300 samples.  Each case is timed in a subprocess per
 ``--baseline PATH``), alternately for ``--rounds`` rounds, best of ``--repeat`` calls each (CPU time, one BLAS
 thread), and the values are compared (the largest relative difference of the value and of the candidates).
 
-Measured (393aba9 against e68bc3a, a shared 2-core machine under load, so old/new ratios swing by +-0.2 from
-one run to the next; about 5 minutes): the values and candidates equal bit for bit on every case; the wedge
-at 1000 samples 60.2 -> 52.2 ms, seeded grasps in total 11.2 -> 9.4 s (old/new 1.19, 0.8-1.6 per case).
-Alternating single runs of the wedge alone (best of 15, best of 3 runs): search(1000) 55.8-60.4 -> 47.9-50.7 ms,
-search(300) 38.3-39.2 -> 33.5-35.5 ms, rho_s(wedge) 84.9-92.3 -> 82.5-84.7 ms.
+Measured (aeea629 and a957e7e against 4e62191, a shared 2-core machine under heavy load, so old/new ratios swing by +-0.25
+from one run to the next; about 7 minutes): the values equal bit for bit on every case, and the candidates on
+all but grasp 17 s300 (its two non-best candidates, where the joint local solve abandoned them, moved by 4e-2:
+a coarse batch compacted at other steps rounds the last bits of its remaining problems otherwise); two runs:
+the wedge at 1000 samples 45.1 -> 32.2 and 40.2 -> 35.7 ms, at 300 35.1 -> 25.0 and 31.0 -> 26.9 ms,
+rho_s(wedge) 78.9 -> 67.1 and 77.8 -> 69.5 ms, seeded grasps in total 9.87 -> 6.44 and 8.01 -> 6.43 s (old/new
+1.53 and 1.24; 0.86-3.2 per case, the cases near 1 dominated by step 6's SLSQP polish, unchanged).
+Alternating single runs of the wedge alone (best of 15, best of 7 runs): search(1000) 39.5 -> 30.9 ms,
+search(300) 29.9 -> 23.2 ms.  (Before, 393aba9 against e68bc3a: the wedge at 1000 samples 60.2 -> 52.2 ms.)
 
-Run:  OMP_NUM_THREADS=1 /tmp/venv/bin/python bench/bench_structural_search.py --baseline /tmp/base_s7
+Run:  OMP_NUM_THREADS=1 /tmp/venv/bin/python bench/bench_structural_search.py --baseline /tmp/base_s9
       [--grasps 20] [--repeat 3] [--rounds 2]
 """
 

@@ -93,7 +93,8 @@ Search over the sphere
 6. Degenerate and stalled minima (:func:`_polished`).  (a) For each pair of hard contacts, rotations
    about an axis through both (:func:`pair_axis_starts`: directions near their chord, solved by
    :func:`graspkit._rho_s_bound.axis_v` with both held on the axis, an SOCP with an interior; pairs whose
-   closed-form bound over the whole swing cap exceeds the best value are skipped); those within
+   closed-form bound over the whole swing cap exceeds the best value are skipped, and so are those whose nine
+   directions :func:`held_axis_infeasible` proves all inconsistent: the wedge's only pair); those within
    ``axis_slack`` of the best value are polished by :func:`polish_axis` (SLSQP over the offsets, the axis
    being the line through the two moved contacts, so they stay at the apex exactly).  (b) When the
    joint solve of the best candidate did not converge, :func:`polish` (SLSQP on the full problem with the
@@ -106,7 +107,8 @@ Search over the sphere
    every pair not excluded by the certified closed-form bound costs one batched axis SOCP (9 directions,
    at most 60 Newton steps a phase, stopped once its bound passes ``(1 + axis_slack)`` times the best
    value).  Measured (bench/bench_rho_s_bound.py --step6): the wedge about 1.1x (one pair, infeasible
-   axis), random grasps of up to 5 hard contacts 1.1-1.6x the search without step 6.
+   axis; its SOCPs are now skipped by the held-axis screen), random grasps of up to 5 hard contacts 1.1-1.6x the
+   search without step 6.
 
    (c) Then (``more_axis_starts``, the default), screened with the best value ``b`` so far: pairs whose axis
    leans far from their chord (:func:`wide_pair_starts`: rings at 0.6 and 0.9 of the swing, polished by
