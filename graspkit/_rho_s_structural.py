@@ -93,7 +93,8 @@ Search over the sphere
 6. Degenerate and stalled minima (:func:`_polished`).  (a) For each pair of hard contacts, rotations
    about an axis through both (:func:`pair_axis_starts`: directions near their chord, solved by
    :func:`graspkit._rho_s_bound.axis_v` with both held on the axis, an SOCP with an interior; pairs whose
-   closed-form bound over the whole swing cap exceeds the best value are skipped); those within
+   closed-form bound over the whole swing cap exceeds the best value are skipped, and so are those whose nine
+   directions :func:`held_axis_infeasible` proves all inconsistent: the wedge's only pair); those within
    ``axis_slack`` of the best value are polished by :func:`polish_axis` (SLSQP over the offsets, the axis
    being the line through the two moved contacts, so they stay at the apex exactly).  (b) When the
    joint solve of the best candidate did not converge, :func:`polish` (SLSQP on the full problem with the
@@ -106,7 +107,8 @@ Search over the sphere
    every pair not excluded by the certified closed-form bound costs one batched axis SOCP (9 directions,
    at most 60 Newton steps a phase, stopped once its bound passes ``(1 + axis_slack)`` times the best
    value).  Measured (bench/bench_rho_s_bound.py --step6): the wedge about 1.1x (one pair, infeasible
-   axis), random grasps of up to 5 hard contacts 1.1-1.6x the search without step 6.
+   axis; its SOCPs are now skipped by the held-axis screen), random grasps of up to 5 hard contacts 1.1-1.6x the
+   search without step 6.
 
    (c) Then (``more_axis_starts``, the default), screened with the best value ``b`` so far: pairs whose axis
    leans far from their chord (:func:`wide_pair_starts`: rings at 0.6 and 0.9 of the swing, polished by
@@ -347,10 +349,7 @@ def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
     c0 = np.einsum("nmk,mk->nm", _cross(phi[:, None, :], D.R0[None]), D.n)
     na = np.hypot(phi @ D.t.T, phi @ D.o.T)
     num = -(c0 @ D.rays.T)
-    den = na @ D.rays.T
-    pos = den > 1e-12
-    lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
-    return lb.max(1)
+    return _farkas_max(num, na @ D.rays.T)
 
 
 def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0) -> np.ndarray:
@@ -379,7 +378,15 @@ def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0)
     # x-gradient of d_n - mu xi . (d_o, d_t): (-phi.t, phi.o) - mu (xi_1 (0, -phi.n) + xi_2 (phi.n, 0))
     g = np.hypot(-pt - mu * xi[:, 1] * pn, po + mu * xi[:, 0] * pn)
     num = -(c @ D.frays.T) - E_BALL * D.fres
-    den = g @ D.frays.T
+    return _farkas_max(num, g @ D.frays.T)
+
+
+def _farkas_max(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Row maxima (N,) of the Farkas bounds ``num / den`` (N, V), ``inf`` where ``den <= 1e-12`` and ``num > 1e-9``,
+    ``-inf`` where ``den <= 1e-12`` otherwise (no bound).  When every ``den > 1e-12`` (the rule on the sample) the
+    quotients alone: the same values in fewer passes over the (N, V) arrays."""
+    if den.size and den.min() > 1e-12:
+        return (num / den).max(1)
     pos = den > 1e-12
     lb = np.where(pos, num / np.where(pos, den, 1.0), np.where(num > 1e-9, np.inf, -np.inf))
     return lb.max(1)
@@ -459,12 +466,12 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
                       halvings: int = 60, f0: np.ndarray | None = None, subset: float = 0.0) -> np.ndarray:
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
-    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, N) and returns
-    (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
+    evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, 1) (the same length for
+    every problem, broadcast against the problems' arrays) and returns (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
     steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
     same steps as one trial per call, in fewer (numpy-overhead bound) calls.
 
-    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (``al`` (K, len(idx)));
+    ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (returning (K, len(idx)));
     a later call does so when at most ``subset`` times the problems still search (each problem's value
     depends on its own data only, so the steps are the same)."""
     N = len(dec)
@@ -478,7 +485,7 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
         k = min(first if j == 0 else chunk, halvings - j)
         al = _POW2[j:j + k]
         if j > 0 and left.size <= subset * N:
-            ft = fun(np.repeat(al[:, None], left.size, axis=1), left)
+            ft = fun(al[:, None], left)
             good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
             hit = good.any(0)
             alpha[left[hit]] = al[good.argmax(0)[hit]]
@@ -486,12 +493,12 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
             j += k
             continue
         if f0 is None:
-            A = np.zeros((k + 1, N))
-            A[1:] = al[:, None]
+            A = np.zeros((k + 1, 1))
+            A[1:, 0] = al
             ft = fun(A)
             f0, ft = ft[0], ft[1:]
         else:
-            ft = fun(np.repeat(al[:, None], N, axis=1))
+            ft = fun(al[:, None])
         good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
@@ -533,6 +540,8 @@ class _Batch:
         self.p = 6 if joint else 4
         self.phi0 = phi0.copy()
         self.B = tangent_basis(phi0) if joint else None
+        self.has_spin = bool(D.spin_lin.any())
+        self._NOT = np.stack([D.n, D.o, D.t])  # (3, m, 3)
         # per-problem phase parameters: cone argument d_n - gamma * theta, ball argument beta * theta + T,
         # objective sigma * theta
         self.gamma = np.zeros(self.N)
@@ -565,9 +574,12 @@ class _Batch:
         y[..., 0] = D.mu * qo
         y[..., 1] = D.mu * qt
         y[..., 2] = D.soc_mu_s * qs
-        lin = np.empty(a.shape + (2,))
-        lin[..., 0] = a - D.lin_mu_s * qs
-        lin[..., 1] = a + D.lin_mu_s * qs
+        if self.has_spin:
+            lin = np.empty(a.shape + (2,))
+            lin[..., 0] = a - D.lin_mu_s * qs
+            lin[..., 1] = a + D.lin_mu_s * qs
+        else:  # lin_mu_s = 0: both are a (read only where a contact is soft linear: nowhere)
+            lin = np.broadcast_to(a[..., None], a.shape + (2,))
         targ = self.beta * th + self.T
         return a, y, lin, targ, phi, r, e
 
@@ -588,7 +600,7 @@ class _Batch:
         k = p + 2
         a, y, lin, targ, phi, r, e = self._parts(g, x) if parts is None else parts
         ith = p - 1
-        spin = D.spin_lin.any()
+        spin = self.has_spin
         R = 8 if spin else 6
         pn = phi @ D.n.T
         po = phi @ D.o.T
@@ -613,7 +625,7 @@ class _Batch:
         if self.joint:
             B = self.B
             # r x n, r x o, r x t at once (N, 3, m, 3), each times B: the same products as one at a time
-            rB = _cross(r[:, None], np.stack([D.n, D.o, D.t])) @ B[:, None]
+            rB = _cross(r[:, None], self._NOT) @ B[:, None]
             V[..., 1, 3:5] = rB[:, 0]
             V[..., 2, 3:5] = D.mu[:, None] * rB[:, 1]
             V[..., 3, 3:5] = D.mu[:, None] * rB[:, 2]
@@ -696,9 +708,12 @@ class _Batch:
         # batch (numpy's eigh raised LinAlgError on its nan rows: seeded grasp 7 rotated, grasp 17 with
         # its contacts permuted); the line search accepts interior points only, so an active problem is
         # never there
-        bad = ~(np.isfinite(S).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1) & np.isfinite(HgxI).all(axis=(1, 2, 3))
-                & np.isfinite(gx).all(axis=(1, 2)))
-        if bad.any():
+        # (one finite sum: every entry finite, no problem is bad; else the per-problem test)
+        with np.errstate(invalid="ignore", over="ignore"):
+            fine = np.isfinite(S.sum() + rhs.sum() + HgxI.sum() + gx.sum())
+        bad = None if fine else ~(np.isfinite(S).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1)
+                                  & np.isfinite(HgxI).all(axis=(1, 2, 3)) & np.isfinite(gx).all(axis=(1, 2)))
+        if bad is not None and bad.any():
             S[bad] = np.eye(p)
             rhs[bad] = 0.0
             HgxI[bad] = 0.0
@@ -721,8 +736,9 @@ class _Batch:
         factors of the Newton directions (the predictor of :func:`refine`)."""
         P0 = self._parts(g, x)
         dg, dx, dec = self.newton(g, x, tau, P0)
-        dg[~active] = 0.0
-        dx[~active] = 0.0
+        idle = ~active
+        dg[idle] = 0.0
+        dx[idle] = 0.0
         decpos = np.maximum(dec, 0.0)
         if scale is not None:
             dg *= scale[:, None]
@@ -743,14 +759,14 @@ class _Batch:
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
             return q0, 0.5 * (q1 - qm), 0.5 * (q1 + qm) - q0
 
-        has_spin = self.D.spin_lin.any()
+        has_spin = self.has_spin
         A, Y, Tq = quad(0), quad(1), quad(3)
         Lq = quad(2) if has_spin else None
         sig = self.sigma
         th0, dth = g[:, -1], dg[:, -1]
         spin = self.D.spin_lin[None, :, None]
 
-        def f(al):  # al (K, N): K trial lengths at once
+        def f(al):  # al (K, 1): K trial lengths at once
             Al = al[..., None]
             a = A[0] + Al * (A[1] + Al * A[2])
             y = Y[0] + Al[..., None] * (Y[1] + Al[..., None] * Y[2])
@@ -772,7 +788,7 @@ class _Batch:
             return np.where(ok, sig * (th0 + al * dth) / tau + v, np.inf)
 
         alpha = _backtrack_trials(f, decpos, active)
-        alpha[~active] = 0.0
+        alpha[idle] = 0.0
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
 
@@ -847,11 +863,15 @@ _TWO_EYE3 = 2 * np.eye(3)
 
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
+#: the prune of solve_v also bounds the least final value by the attained t of an unfinished phase-2 problem plus
+#: this many nu tau_min (its barrier bound), checked at the end (else solved again without it); False: off
+COARSE_EARLY_PRUNE = 2.0
 
 
 def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0=0.1, warm=None,
-                 tau_stall=TAU_STALL, stage_limit=None, prune=None):
+                 tau_stall=TAU_STALL, stage_limit=None, prune=None, early_prune=None):
     N, m = len(phi), D.m
+    early_prune = COARSE_EARLY_PRUNE if early_prune is None else early_prune
     F = _Fixed(D, phi)
     nu = D.nu
     n_, o_, t_ = D.n.T, D.o.T, D.t.T
@@ -883,12 +903,12 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         lbv, pa, pb = np.asarray(prune[0], dtype=float), float(prune[1]), float(prune[2])
     pruned = np.zeros(N, dtype=bool)
     ub = np.inf  # the least value of a finished problem
+    ub_early = np.inf  # the least bound of unfinished problems a cut used (checked at the end)
     out_v, out_tau = np.full(N, np.inf), np.ones(N)
     out_e, out_x = np.zeros((N, 3)), np.zeros((N, m, 2))
     out_conv = np.zeros(N, dtype=bool)
     out_shift = np.zeros(N)
     orig = np.arange(N)
-    nT, oT, tT = (np.ascontiguousarray(q.T) for q in (D.n, D.o, D.t))  # (3, m)
     mu2 = 2 * mu
     spinT = None if spin is None else spin.T  # (m, 1)
 
@@ -930,8 +950,8 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
         a2 = 2 * a
-        for j in range(3):
-            U[..., j] = a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])
+        # the three epsilon columns at once (the same elementwise operations as one column at a time)
+        U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
         U[..., 3] = -2 * a * F.gamma[:, None]
         U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
         U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
@@ -1019,7 +1039,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
                                                       (s, c1, c2, a, da, sb, b1, b2, F.lin))]
         line = (se, e1, e2, targ, dtg, th, dth, tau, F.sigma)
 
-        def barrier(al, idx=None):  # al (K, N): K trial lengths at once (of the problems idx, default all)
+        def barrier(al, idx=None):  # al (K, 1): K trial lengths at once (of the problems idx, default all)
             if idx is None:
                 qT, (se_, e1_, e2_, tg_, dtg_, th_, dth_, tau_, sig_) = lineT, line
             else:
@@ -1030,21 +1050,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             aa = a_ + A * da_
             sbb = sb_ + A * (b1_ + A * b2_)
             see = se_ + al * (e1_ + al * e2_)
-            with np.errstate(divide="ignore", invalid="ignore"):  # an argument <= 0: nan or +inf, infeasible
-                f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
-                f -= np.log(see)
-                if spin is not None:
-                    lin_ = qT[8]
-                    f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
+            # an argument <= 0: nan or +inf, infeasible (solve_v, the only caller, ignores those warnings)
+            f = -_sum_contacts(np.log(sc)) - _sum_contacts(np.log(sbb))
+            f -= np.log(see)
+            if spin is not None:
+                lin_ = qT[8]
+                f -= _sum_contacts(np.where(spinT, np.log(aa - lin_) + np.log(aa + lin_), 0.0))
             ok = (f < np.inf) & (aa > 0).all(1) & (tg_ + al * dtg_ > 0)
             return np.where(ok, f + sig_ * (th_ + al * dth_) / tau_, np.inf)
 
         # barrier(0) from the current arguments (the same values: each trial argument at 0 is exact)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
-            f0 -= np.log(se)
-            if spin is not None:
-                f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
+        f0 = -np.log(s).sum(-1) - np.log(sb).sum(-1)
+        f0 -= np.log(se)
+        if spin is not None:
+            f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
         f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
         alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
         alpha[done] = 0.0
@@ -1097,7 +1116,18 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if prune is not None:
             if fin.any():
                 ub = min(ub, float(th[fin].min()))
-            cut = ~done & (lbv > pa * ub + pb)
+            ub_cut = ub
+            live = (phase == 2) & ~done
+            if early_prune is not False and live.any():
+                # before (and besides) the finished ones: a phase-2 problem's t is attained (v <= t), and its
+                # final value is at most v + 2 nu tau_min (the barrier bound), so t + 2 nu tau_min bounds the
+                # least final value above as the finished values do, unless that problem is then pruned or
+                # left uncentred (stage_limit); whether the bound held is checked at the end (below).  On
+                # the wedge 130 of the 165 coarse problems stop at steps 9-12 instead of 117 at step 19
+                ub_cut = min(ub, float(th[live].min()) + early_prune * nu * tau_min)
+            cut = ~done & (lbv > pa * ub_cut + pb)
+            if ub_cut < ub and cut.any():
+                ub_early = min(ub_early, ub_cut)
             done |= cut
             pruned |= cut
         more = cen & ~done
@@ -1105,6 +1135,14 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
             tau[more] = np.maximum(tau[more] / tau_factor, np.where(phase[more] == 2, tau_min, 0.0))
             stage_its[more] = 0
     flush(np.ones(N, dtype=bool))
+    if ub_early < np.inf and not (np.isfinite(out_v).any() and out_v[np.isfinite(out_v)].min() <= ub_early):
+        # an early cut used a bound below the least final value: the cut problems might have been local minima
+        # within the slack of it (the rule of search's coarse_slack needs ub >= that value), so solve again
+        # with the finished values only
+        again = _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_iter, tau0, warm,
+                             tau_stall, stage_limit, prune, early_prune=False)
+        again.iterations += it
+        return again
     return VSolution(phi=phi, v=out_v, gap=np.where(np.isfinite(out_v), 2 * nu * out_tau, np.inf), eps=out_e,
                      x=out_x, tau=out_tau, converged=out_conv, iterations=it, relax=out_shift)
 
@@ -1147,7 +1185,12 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
 
     ``prune = (lb, a, b)``: a problem whose lower bound ``lb`` (N,) of v exceeds ``a ub + b``, ``ub`` the least
     value of a problem finished so far, is stopped and reported ``v = inf`` (:func:`search`'s
-    ``coarse_slack``)."""
+    ``coarse_slack``).  ``ub`` is also bounded by the attained ``t`` of each unfinished phase-2 problem plus its
+    barrier bound ``2 nu tau_min`` (``COARSE_EARLY_PRUNE``: on the wedge the coarse batch of 1000 samples cuts 130
+    of its 165 problems at steps 9-12, against 117 at step 19 with the finished values alone, the first to
+    finish); when the least final value exceeds a bound a cut used (the problem it came from was pruned or
+    left uncentred later), the batch is solved again with the finished values only, so that every cut has
+    ``ub`` at least the least final value, as :func:`search` needs."""
     phi = np.asarray(phi, dtype=float)
     phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
@@ -1359,8 +1402,9 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
     ``coarse_slack`` (``None``: off): only sample minima with a coarse value at most ``(1 + coarse_slack) vmin +
     2 nu coarse_tau`` are refined (the refinement abandons those far above the best after its first step,
     ``travel_rtol``), and a direction is dropped from the coarse batch (``v = inf``) once its
-    :func:`friction_lower_bound` exceeds that bound at the least finished value (``>= vmin``): it could not be
-    refined, nor change which neighbour is a local minimum that could (tests/test_coarse_prune.py).  On the
+    :func:`friction_lower_bound` exceeds that bound at the least finished value (``>= vmin``), or at an
+    unfinished problem's attained ``t`` plus its barrier bound when that is ``>= vmin`` (checked: :func:`solve_v`):
+    it could not be refined, nor change which neighbour is a local minimum that could (tests/test_coarse_prune.py).  On the
     wedge the bound is within 1 % of v on most directions: 23 coarse iterations instead of 35.  On seeded
     grasps 0-299 at kappa 1 and 2, rho_s within 1.4e-12 of the values without it, 1.31x less CPU in all."""
     seeds = np.zeros((0, 3)) if seeds is None else np.asarray(seeds, dtype=float).reshape(-1, 3)
@@ -1674,6 +1718,13 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
         P /= np.linalg.norm(P, axis=1, keepdims=True)
         if (friction_lower_bound(D, P) > stop_at).all():
             continue  # holding two contacts on the axis only adds constraints: v_axis >= v > stop_at
+        if held_axis_infeasible(D, P, np.array([i, j]), min(stop_at, cap)).all():
+            # no rotation about an axis through both (moved by at most min(stop_at, cap)) is consistent at any
+            # direction of P, so axis_v has no point there with v <= stop_at (its zeta >= -1e-12 matches the
+            # screen's 1e-12 margin) and the caller polishes only v <= stop_at: the pair adds nothing (the
+            # wedge's only pair, whose 9 SOCPs were a sixth of its search).  All or nothing, so that a solved
+            # batch keeps its shape (its bits)
+            continue
         S = np.zeros(D.m, dtype=bool)
         S[[i, j]] = True
         solves += len(P)
