@@ -2048,7 +2048,8 @@ def rho_s_curve(
     source : GraspFile or Grasp
     kappa_max : float, default 20
     points : int, default 40
-        Grid ``linspace(1, kappa_max, points)`` (unless ``kappas`` is given).
+        Grid ``linspace(1, kappa_max, points)`` (unless ``kappas`` is given); a kappa repeated in the
+        grid is solved once.
     kappas : sequence of float, optional
         An explicit grid (each >= 1).
     upper, regions : optional
@@ -2090,10 +2091,15 @@ def rho_s_curve(
     rl = rho_s(fg, 1.0, regions=regs, upper=upper if upper is not None else rho_upper(regs), check=check,
                _continuation=lim_cont, **kw)
     cont = st.CurveContinuation(known_force_closure=lim_cont.nominal_force_closure is True)
+    # a kappa given twice (or a grid linspace(1, 1, N)) is solved once: equal kappas, equal answers
+    solved: dict[float, RhoSResult] = {}
     for k, kap in enumerate(grid):
-        r = rho_s(grasp, float(kap), regions=regs, upper=upper, check=check, _continuation=cont, **kw)
+        again = float(kap) in solved
+        r = solved[float(kap)] if again else rho_s(grasp, float(kap), regions=regs, upper=upper, check=check,
+                                                   _continuation=cont, **kw)
+        solved[float(kap)] = r
         vals[k], lim[k] = r.rho_s, r.limited_by_rho_U
-        if r.motion is not None and not r.limited_by_rho_U and r.method == "direct":
+        if not again and r.motion is not None and not r.limited_by_rho_U and r.method == "direct":
             phi = np.asarray(r.motion[3:], dtype=float)
             if np.linalg.norm(phi) > 0:
                 cont.points.append((float(kap), float(r.rho_s), phi / np.linalg.norm(phi)))

@@ -79,3 +79,26 @@ def test_nominal_test_once_when_form_closure(monkeypatch):
     c = rho_s_curve(gf, 20.0, 4, upper=4.0)
     assert c.form_closure
     assert len(calls) == 1  # the frictionless grasp's (the limit); every kappa is then force-closure
+
+
+def test_repeated_kappas_are_solved_once(monkeypatch):
+    """A grid linspace(1, 1, N) (``--kappa-max 1``) or a kappa listed twice: one rho_s per distinct kappa
+    (besides the limit's), and equal kappas get equal answers, that of an independent call."""
+    gf = load_grasp_file(WEDGE)
+    calls = []
+    real = robustness.rho_s
+
+    def counting(*a, **k):
+        calls.append(a[1])
+        return real(*a, **k)
+
+    monkeypatch.setattr(robustness, "rho_s", counting)
+    c = rho_s_curve(gf, 1.0, 5, upper=4.0)
+    assert c.kappa.tolist() == [1.0] * 5
+    assert calls == [1.0, 1.0]  # the frictionless limit (at kappa 1), then kappa 1 once
+    assert np.all(c.rho_s == c.rho_s[0])
+    assert abs(c.rho_s[0] - real(gf, 1.0, upper=4.0, check=False).rho_s) <= 1e-9 * 4.0
+    calls.clear()
+    c2 = rho_s_curve(gf, kappas=[2.0, 1.0, 2.0], upper=4.0)
+    assert calls == [1.0, 2.0, 1.0]  # the limit, then 2 and 1; the second 2 is reused
+    assert c2.rho_s[0] == c2.rho_s[2] and c2.rho_s[1] >= c2.rho_s[0]
