@@ -18,9 +18,9 @@ which is why its speed-ups were kept bit for bit).
 
 Measured (72aa95c, seeded grasps 0-59 and 100-159 at rho 0.5, 1.5, 2.5: 360 cases): reversed, every value
 the same to 5.8e-12; rotated, the same to 3.7e-12 on 0-59 and to 1e-7 on 100-159 except seeded grasp 157
-at 2.5, where the rotated grasp
-reaches 1.671058693 (the stronger search's value, bench/check_alg1_global.py) and the given one stops at
-1.619800081: that shortfall of Algorithm 1 is a decision turned by rounding.
+at 2.5, where the rotated grasp reaches 1.671058693 (the stronger search's value,
+bench/check_alg1_global.py) and the given one stops at 1.619800081: that shortfall of Algorithm 1 is a
+decision turned by rounding.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/check_alg1_rounding.py [--grasps 0-59] [--radii 0.5,1.5,2.5]
       [--perturb reverse|rotate]
