@@ -1,26 +1,29 @@
-"""How much Algorithm 1's value (graspkit.robustness.zeta_star, planar faces) depends on rounding alone: each
-seeded grasp against the same grasp given otherwise, at several radii, each call cold (seed cache cleared):
+"""How much Algorithm 1's value (graspkit.robustness.zeta_star, planar faces) depends on rounding and on its
+sample: each seeded grasp against the same grasp given otherwise, at several radii, each call cold (the seed
+cache cleared):
 
 * ``--perturb reverse`` (default): its contacts listed in reverse order (``Grasp.permuted``).  Each contact's
   margins are computed alike, so only the sums over contacts (the SQP's subproblems, the joint solver) round
   differently;
 * ``--perturb rotate``: the whole grasp rotated about the origin by a fixed generic rotation
   (``Grasp.moved``).  zeta* is invariant under it (the motion rotates with the grasp, torques about the same
-  origin), and every number of the computation rounds differently.
+  origin).  Not rounding alone: every number rounds differently, and Algorithm 1's deterministic sphere
+  sample of motions (fixed in the frame) lies otherwise relative to the grasp, so its screening picks other
+  starts: this measures the dependence on the sample too.
 
 Prints every case whose two values differ by more than ``--tol`` (default 1e-7; both are attained values,
 so the larger is the better lower bound of the maximum), their count, and the largest difference of all.  A local
 method that ends where it is started ends at rounding-equal points from rounding-equal starts; a count above
-0 measures where its decisions (which starts it abandons, which it flags stalled, which the joint solver
-takes) turn on rounding.  Inside the SQP such decisions exist: a 1.5e-13 relative change of one derivative
+0 with ``reverse`` measures where its decisions (which starts it abandons, which it flags stalled, which the
+joint solver takes) turn on rounding.  Inside the SQP such decisions exist: a 1.5e-13 relative change of one derivative
 (graspkit._alg1_planar.margin_derivatives) moved the SQP's best value on 4 of 12 captured calls (session 9,
 which is why its speed-ups were kept bit for bit).
 
 Measured (72aa95c, seeded grasps 0-59 and 100-159 at rho 0.5, 1.5, 2.5: 360 cases): reversed, every value
-the same to 5.8e-12; rotated, the same to 3.7e-12 on 0-59 and to 1e-7 on 100-159 except seeded grasp 157
-at 2.5, where the rotated grasp reaches 1.671058693 (the stronger search's value,
-bench/check_alg1_global.py) and the given one stops at 1.619800081: that shortfall of Algorithm 1 is a
-decision turned by rounding.
+the same to 5.8e-12 (rounding turns no decision end to end there); rotated, the same to 3.7e-12 on 0-59 and
+to 1e-7 on 100-159 except seeded grasp 157 at 2.5, where the rotated grasp reaches 1.671058693 (the stronger
+search's value, bench/check_alg1_global.py) and the given one stops at 1.619800081: the rotated sample's
+screening picks other starts (none the same), and one of them converges to the better maximum.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/check_alg1_rounding.py [--grasps 0-59] [--radii 0.5,1.5,2.5]
       [--perturb reverse|rotate]
