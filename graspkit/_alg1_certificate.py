@@ -32,7 +32,7 @@ import numpy as np
 from . import robustness as rb
 from ._checks import check_positive
 from .closure import force_closure
-from .contact_regions import PlanarRegion, rho_upper
+from .contact_regions import PlanarRegion
 from .errors import SpecError
 
 __all__ = ["check_certify", "certified"]

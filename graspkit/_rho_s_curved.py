@@ -635,7 +635,6 @@ class _Local:
     def solve(self, z0, tau_max: float, maxiter: int = 100, ftol: float = 1e-15):
         from scipy.optimize import minimize
 
-        m = self.m
         bounds = [(0.0, tau_max)]
         for ch in self.ch:
             s = ch.sheet * (1.0 - 1e-9)

@@ -23,8 +23,8 @@ import numpy as np
 
 from .._checks import check_finite_array
 from ..errors import SpecError
-from .pencil import SIGN_PATTERNS, SINGULAR_RTOL, det_coefficients
-from .three_finger import CASES, evaluate_directions, three_finger_forces
+from .pencil import SIGN_PATTERNS, SINGULAR_RTOL
+from .three_finger import CASES, three_finger_forces
 
 __all__ = ["BatchResult", "batch_three_finger"]
 
