@@ -467,8 +467,8 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
     """The step lengths of :func:`_backtrack` (the first ``alpha = 2^-j``, ``j < halvings``, with
     ``fun(alpha) <= fun(0) - alpha dec / 4 + 1e-13 |fun(0)|``, finite; 0 where none), with ``fun``
     evaluated on several trial lengths per call: ``fun(al)`` takes ``al`` of shape (K, 1) (the same length for
-    every problem, broadcast against the problems' arrays) and returns (K, N).  The first call evaluates ``0`` (unless ``f0 = fun(0)`` is given) and the ``first`` longest
-    steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
+    every problem, broadcast against the problems' arrays) and returns (K, N).  The first call evaluates ``0``
+    (unless ``f0 = fun(0)`` is given) and the ``first`` longest steps, the next ones ``chunk`` shorter steps each, until every problem in ``todo`` has its step: the
     same steps as one trial per call, in fewer (numpy-overhead bound) calls.
 
     ``subset > 0``: ``fun(al, idx)`` also evaluates the problems ``idx`` only (returning (K, len(idx)));
@@ -1857,6 +1857,14 @@ WIDE_RINGS = (0.6, 0.9)
 WIDE_SPACING = 0.2
 
 
+def _ring(p0: np.ndarray, Bs: np.ndarray, a: float) -> np.ndarray:
+    """The directions at angle ``a`` from the unit ``p0`` (``Bs``: an orthonormal basis of its complement, (3, 2)),
+    at least 8 and about ``WIDE_SPACING`` apart along the ring."""
+    k = max(8, int(np.ceil(2 * np.pi * np.sin(a) / WIDE_SPACING)))
+    th = np.arange(k) * (2 * np.pi / k)
+    return p0 * np.cos(a) + np.sin(a) * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])
+
+
 def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: float = 1e-3, start_iter: int = 60,
                      stop_at: float = np.inf, skip: frozenset = frozenset()):
     r"""Degenerate pair candidates far from the chord: :func:`pair_axis_starts` tries the chord of each pair of
@@ -1873,10 +1881,7 @@ def wide_pair_starts(D: StructuralData, cap: float, best: float, start_gap: floa
         if (i, j, sense) in skip:
             continue
         Bs = tangent_basis(p0[None])[0]
-        P = [p0 * np.cos(a) + np.sin(a) * (np.cos(th)[:, None] * Bs[:, 0] + np.sin(th)[:, None] * Bs[:, 1])
-             for a in swing * np.asarray(WIDE_RINGS)
-             for th in [np.arange(k) * (2 * np.pi / k) for k in [max(8, int(np.ceil(2 * np.pi * np.sin(a) / WIDE_SPACING)))]]]
-        P = np.vstack(P)
+        P = np.vstack([_ring(p0, Bs, a) for a in swing * np.asarray(WIDE_RINGS)])
         P = P[~held_axis_infeasible(D, P, np.array([i, j]), min(stop_at, cap))]
         P = P[friction_lower_bound(D, P) <= stop_at] if len(P) else P
         if len(P) == 0:
