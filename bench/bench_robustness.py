@@ -10,8 +10,9 @@ Everything is measured in this one process; the baseline is the paper-style bise
   bisection / direct, ratio to the 100 ms target; without --quick, the bisection to 4e-9 (equal
   accuracy: the issue's ">= 10x faster than bisection" is read there), timed in ``--equal-rounds``
   alternating rounds against the direct method with a cold seed cache (CPU time: the ratio of the
-  bests and the median ratio of the rounds), and Brent's root finding on zeta* (the former direct
-  method) for reference;
+  bests and the median ratio of the rounds; the bisection both cold, its seeds computed in the call as
+  the direct method's are, and warm, its seeds cached), and Brent's root finding on zeta* (the former
+  direct method) for reference;
 * the rho^s-kappa curve of N points (default 40; --points N) plus its kappa -> inf limit, ratio to
   the 3 s target; and the same points as independent ``rho_s`` calls (no continuation across kappa),
   the time ratio and the largest value difference;
@@ -127,26 +128,41 @@ def main() -> None:
           f"(bisection tolerance 1e-4)")
     if not args.quick:
         # alternating runs of both (a shared machine's load drifts), CPU time (one thread): best and median
-        # ratio, each run of the direct method with a cold seed cache (as a first call on a grasp)
+        # ratio.  Each run of the direct method starts from a cold seed cache, as a first call on a grasp.
+        # The bisection is timed both ways: cold (the cache cleared: it computes Algorithm 1's seeds, the
+        # nominal test and a 300-sample structural search, once, as a first call on a grasp pays them:
+        # equal standing) and warm (the seeds cached by an earlier zeta_star call: its 32 runs of
+        # Algorithm 1 alone, the ratio least favourable to the direct method)
         def direct_cold():
             getattr(robustness, "_SEED_CACHE", {}).clear()
             return rho_s(gf, method="direct", upper=4.0)
 
-        cd_, cb_ = [], []
+        def bisection_cold():
+            getattr(robustness, "_SEED_CACHE", {}).clear()
+            return rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9)
+
+        cd_, cb_, cw_ = [], [], []
         for k in range(args.equal_rounds):
-            for which in ((0, 1) if k % 2 == 0 else (1, 0)):
+            for which in ((0, 1, 2) if k % 2 == 0 else (2, 1, 0)):
                 if which == 0:
                     _, _, _, c = timed(direct_cold)
                     cd_.append(c)
-                else:
-                    be, _, _, c = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
+                elif which == 1:
+                    be, _, _, c = timed(bisection_cold)
                     cb_.append(c)
-        pair = [b_ / d_ for b_, d_ in zip(cb_, cd_)]
+                else:
+                    zeta_star(gf, 4.0)  # the seeds cached (not timed)
+                    bw, _, _, c = timed(lambda: rho_s(gf, method="bisection", upper=4.0, tol_rho=4e-9))
+                    cw_.append(c)
+        assert bw.rho_s == be.rho_s
         print(f"equal accuracy: bisection to 4e-9: rho^s = {be.rho_s:.10f}  {be.evaluations} runs; "
-              f"{args.equal_rounds} alternating rounds, cpu: bisection best {min(cb_):.3f} s (median "
-              f"{np.median(cb_):.3f}), direct (cold) best {min(cd_) * 1e3:.1f} ms (median {np.median(cd_) * 1e3:.1f})   "
-              f"bisection/direct ratio: of the bests {min(cb_) / min(cd_):.1f}, median of the rounds "
-              f"{np.median(pair):.1f} (range {min(pair):.1f}-{max(pair):.1f}; the issue's target at equal accuracy: >= 10)")
+              f"{args.equal_rounds} alternating rounds, cpu: direct (cold) best {min(cd_) * 1e3:.1f} ms "
+              f"(median {np.median(cd_) * 1e3:.1f}); the issue's target at equal accuracy: bisection/direct >= 10")
+        for name, cx in (("cold (equal standing)", cb_), ("warm (its seeds cached)", cw_)):
+            pair = [b_ / d_ for b_, d_ in zip(cx, cd_)]
+            print(f"          bisection {name}: best {min(cx):.3f} s (median {np.median(cx):.3f})   bisection/direct: "
+                  f"of the bests {min(cx) / min(cd_):.1f}, median of the rounds {np.median(pair):.1f} "
+                  f"(range {min(pair):.1f}-{max(pair):.1f})")
         br, t_br, _, _ = timed(lambda: rho_s(gf, method="brent", upper=4.0))
         print(f"brent     rho^s = {br.rho_s:.10f}  {br.evaluations} runs  {t_br:.3f} s   brent/direct {t_br / t_d:.1f}")
 

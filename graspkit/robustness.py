@@ -861,6 +861,19 @@ def _nominal_closure(P: _Problem):
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, _follow="strict")
 
 
+def _nominal_verdict(P: _Problem):
+    """The force-closure test of the nominal grasp for the planar direct rho^s, where only its verdict
+    and a seed for the check (:func:`_planar_check`) are used: the inner polytope refined only until
+    it certifies the verdict (``bracket_rtol=1``: the verdict is that of :func:`_nominal_closure`, whose
+    rounds only tighten the bracket further once the origin is inside, and the offset of the nearest
+    facet only grows with them), one facet polished on the predictor path.  Its motion may be another
+    local maximum than :func:`_nominal_closure`'s (seeded grasps 12 and 20: zeta*(0) lower by 7e-3
+    and 9e-3): it only seeds the check, which keeps it out of the seed cache of :func:`zeta_star`.  On
+    the wedge 6.3 ms of CPU against 11.8; on force-closure random grasps up to 4.5x less (seeded grasp
+    12: 18 against 83 ms)."""
+    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1)
+
+
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
     when no rotation is consistent below the cap), cached per cap in ``P.seeds``.
@@ -1461,13 +1474,13 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
                   motion: np.ndarray | None) -> RobustnessResult:
     r"""Algorithm 1 (:func:`_zeta` with the caller's settings ``zkw``, ``max_iter`` at most
     ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two
-    rho-independent seeds given instead of recomputed: ``nominal`` (the fixed-contact optimum, the
-    motion of ``force_closure(..., random_starts=0)`` that :func:`_zeta` would compute) and, in place
+    rho-independent seeds given instead of recomputed: ``nominal`` (in place of :func:`_nominal_closure`'s
+    motion, the motion of the direct method's nominal test :func:`_nominal_verdict`) and, in place
     of :func:`_structural_seed`'s own 300-sample search, ``motion`` (the structural search's minimum,
     consistent at its value, above ``rho``: an ordinary candidate here).  Without the second the check
     would repeat a structural search: on the wedge 60 ms of CPU instead of 17 (a loaded machine; the
     search itself ~100 there).  The global seed cache is left as it was (later calls of :func:`zeta_star`
-    do not see ``motion``).
+    see neither seed: so that they do not depend on whether rho_s ran first).
 
     It is a heuristic, not a certificate: a motion with ``zeta* >= 0`` is attained (a genuine consistent
     motion), but ``zeta* < 0`` only says that this run of Algorithm 1 found none.  On deliberately weak
@@ -1477,28 +1490,28 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     misses of Algorithm 1 itself (with the seed of :func:`_structural_seed`, a 300-sample search stronger
     than those weak ones, it finds both)."""
     zkw = dict(zkw, max_iter=min(int(zkw["max_iter"]), _PLANAR_CHECK_MAX_ITER))
-    P.seeds.setdefault("nominal", nominal[None])
     rho_U = rho_upper(P.regions)
     skey = ("structural", 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho))
     key = _seed_key(P)
     cached = _SEED_CACHE.get(key, {})
-    had, old = skey in cached, cached.get(skey)
-    own = skey not in P.seeds and motion is not None
-    if own:
-        P.seeds[skey] = motion[None]
+    given = {k: v for k, v in (("nominal", nominal[None]), (skey, None if motion is None else motion[None]))
+             if v is not None and k not in P.seeds}
+    before = {k: (k in cached, cached.get(k)) for k in given}
+    P.seeds.update(given)
     try:
         # no joint solves from the SQP's dropped starts (_JOINT_BAND: they raise a value by ~1e-3 at
         # most, and on the wedge they cost the check 40 %: 82 -> 116 ms of one-thread CPU for rho^s)
         return _zeta(P, rho, **zkw, joint_band=False)
     finally:
-        if own:
-            del P.seeds[skey]
-            entry = _SEED_CACHE.get(key)
+        # the given seeds are this check's own: P.seeds and the cache's entry as they were
+        entry = _SEED_CACHE.get(key)
+        for k, (had, old) in before.items():
+            del P.seeds[k]
             if entry is not None:
                 if had:
-                    entry[skey] = old
+                    entry[k] = old
                 else:
-                    entry.pop(skey, None)
+                    entry.pop(k, None)
 
 
 #: Planar faces: when the check fails (Algorithm 1 still finds a consistent motion below the search's value
@@ -1595,7 +1608,7 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
     if cont is None or not cont.known_force_closure or zkw is not None:
         # the nominal grasp (P.grasp is already reduced); the verdict is certified by its bracket, the
         # extra random local searches only matter for the value of zeta*(0)
-        fc0 = _nominal_closure(P)
+        fc0 = _nominal_verdict(P)
         if cont is not None:
             cont.nominal_force_closure = bool(fc0.force_closure)
         if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)

@@ -103,10 +103,32 @@ def test_seeded_search_alone_reaches_the_minimum(wedge):
 
 
 def test_check_leaves_alg1_seed_cache(wedge):
-    # the check gives Algorithm 1 the search's motion as its structural seed; the global cache keeps only the
-    # seeds Algorithm 1 computes itself (later zeta_star calls do not depend on an earlier rho_s)
+    # the check gives Algorithm 1 two seeds of its own: the search's motion as the structural seed and the
+    # motion of the direct method's cheaper nominal test (robustness._nominal_verdict) as the nominal one;
+    # the global cache keeps neither (later zeta_star calls do not depend on an earlier rho_s)
+    robustness._SEED_CACHE.clear()
+    alone = zeta_star(wedge, 2.0)
     robustness._SEED_CACHE.clear()
     rho_s(wedge, upper=4.0)
-    assert robustness._SEED_CACHE
+    assert robustness._SEED_CACHE  # Algorithm 1 ran (the check) ...
     for entry in robustness._SEED_CACHE.values():
-        assert set(entry) == {"nominal"}
+        assert entry == {}  # ... and left no seed behind
+    after = zeta_star(wedge, 2.0)
+    assert after.zeta_star == alone.zeta_star and np.array_equal(after.motion, alone.motion)
+
+
+def test_nominal_verdict_is_the_nominal_closure_verdict():
+    # the direct method's nominal test stops refining the inner polytope once the verdict is certified and
+    # polishes one facet: the verdict (and whether the grasp is marginal) is that of the full test, and its
+    # zeta*(0) is attained (a value of h at its motion), so at most the full test's
+    seen = set()
+    for k in range(0, 60, 3):
+        g = seeded_planar_face_grasp(k)
+        for kappa in (1.0, 2.0):
+            P = _problem(*robustness._resolve(g), kappa)
+            fast, full = robustness._nominal_verdict(P), robustness._nominal_closure(P)
+            assert (fast.force_closure, fast.marginal) == (full.force_closure, full.marginal), (k, kappa)
+            assert fast.zeta_star <= full.zeta_star + 1e-12 * P.scale
+            assert fast.zeta_star == pytest.approx(np.min(fast.contact_margins), abs=1e-12 * P.scale)
+            seen.add(bool(full.force_closure))
+    assert seen == {True, False}
