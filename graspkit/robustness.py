@@ -1072,13 +1072,18 @@ def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndar
 _SQP_MEET = 0.1
 
 
-def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True):
+def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True, floor: float = -math.inf):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
     within ``_JOINT_BAND`` of the best or stalled (``SQPResult.stalled``), the joint solver
-    (:mod:`graspkit._alg1_joint`).  Returns (best, converged ends, starts left for the alternating
-    ascent, method)."""
+    (:mod:`graspkit._alg1_joint`), whose lanes stop when their barrier gap says they cannot end above
+    the SQP's best value or ``floor``, whichever is higher (the check of the direct rho^s: only
+    whether a value reaches its zero test matters there).  The SQP's own rule for dropping starts is
+    left relative to its best converged value: measured against the floor too, it dropped the start
+    that shows seeded grasp 59's 300-sample search too high (tests/test_rho_s_planar_check.py), a
+    start below the floor by 3e-5 whose predicted gain was smaller.  Returns (best, converged ends,
+    starts left for the alternating ascent, method)."""
     sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET)
     method = "sample+sqp"
     best = None
@@ -1107,7 +1112,7 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     if not loose:
         return best, ends, [], method
     try:
-        polished = _joint_polish(P, rho, loose, ends, best[1] if best is not None else -np.inf)
+        polished = _joint_polish(P, rho, loose, ends, max(best[1] if best is not None else -np.inf, floor))
     except np.linalg.LinAlgError:  # pragma: no cover - not met on grasps 0-59; the former polish instead
         return best, ends, [u for u, _ in loose], method + "+alternating-ascent"
     for cand in polished:
@@ -1117,9 +1122,10 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
 
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
-          max_iter: int, marginal_tol: float, joint_band: bool = True) -> RobustnessResult:
+          max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf) -> RobustnessResult:
     """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
-    joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces)."""
+    joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
+    solves stop below it too (:func:`_planar_polish`)."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1154,7 +1160,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band)
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band, floor)
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:
@@ -1381,8 +1387,9 @@ class RhoSResult:
         motion below the returned value, as far as Algorithm 1 sees); ``False`` when it did not run
         or still found one after the seeded re-solves (``note`` says so).
     check_zeta : float
-        Structural method: :math:`\zeta^*/\mathrm{scale}` of that last run of Algorithm 1 (negative when
-        ``checked``); ``nan`` when the check did not run.
+        Structural method: the largest value (over scale) that last run of Algorithm 1 attained, negative
+        when ``checked``; its joint solves stop once they cannot reach the zero test, so it may be below
+        the :math:`\zeta^*/\mathrm{scale}` of :func:`zeta_star` there; ``nan`` when the check did not run.
     check_rounds : int
         Structural method: runs of Algorithm 1 by the check (1 when it passes at once; each further one
         follows a seeded re-solve, whose candidates carry ``check: True``); 0 when it did not run.
@@ -1471,7 +1478,7 @@ _PLANAR_CHECK_MAX_ITER = 10
 
 
 def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndarray,
-                  motion: np.ndarray | None) -> RobustnessResult:
+                  motion: np.ndarray | None, zero_rtol: float) -> RobustnessResult:
     r"""Algorithm 1 (:func:`_zeta` with the caller's settings ``zkw``, ``max_iter`` at most
     ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two
     rho-independent seeds given instead of recomputed: ``nominal`` (in place of :func:`_nominal_closure`'s
@@ -1488,7 +1495,11 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     0-99, 11 too-high values (by 3-50%), it found a consistent motion below 9 (with ``max_iter`` 200, 20
     or 10 alike; ``n_polish = 2`` found 8); the two it missed (grasps 61 and 64, 5% and 18% too high) are
     misses of Algorithm 1 itself (with the seed of :func:`_structural_seed`, a 300-sample search stronger
-    than those weak ones, it finds both)."""
+    than those weak ones, it finds both).
+
+    ``zero_rtol``: the zero test (a value at least ``-zero_rtol * scale`` fails the check); the joint
+    solves stop once their barrier gap says they cannot reach it (:func:`_planar_polish`'s ``floor``):
+    on seeded grasps 0-299 at kappa 1 and 2 the same verdicts and values, 7 % less CPU in all."""
     zkw = dict(zkw, max_iter=min(int(zkw["max_iter"]), _PLANAR_CHECK_MAX_ITER))
     rho_U = rho_upper(P.regions)
     skey = ("structural", 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho))
@@ -1501,7 +1512,9 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     try:
         # no joint solves from the SQP's dropped starts (_JOINT_BAND: they raise a value by ~1e-3 at
         # most, and on the wedge they cost the check 40 %: 82 -> 116 ms of one-thread CPU for rho^s)
-        return _zeta(P, rho, **zkw, joint_band=False)
+        # and its joint solves stop once they cannot reach the zero test (the check's verdict; the value it
+        # reports, an attained one, may then be lower than a full Algorithm 1's)
+        return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale)
     finally:
         # the given seeds are this check's own: P.seeds and the cache's entry as they were
         entry = _SEED_CACHE.get(key)
@@ -1566,7 +1579,7 @@ def _planar_check_fallback(P: _Problem, D: Any, cap: float, upper: float, tau_mi
         value, eps, phi, x, gap = _polish_on_axis(D, cap, tau_min, (float(b.upper), b.eps, b.phi, b.x, 0.0))
     lower, certified = min(float(b.lower), upper), bool(b.converged)
     u0 = np.concatenate([eps, phi])
-    z = _planar_check(P, (1.0 - _CURVED_CHECK) * value, zkw, nominal, u0 / np.linalg.norm(u0))
+    z = _planar_check(P, (1.0 - _CURVED_CHECK) * value, zkw, nominal, u0 / np.linalg.norm(u0), zero_rtol)
     check_zeta = z.zeta_star / P.scale
     checked = bool(z.zeta_star < -zero_rtol * P.scale)
     done = (f"replaced the search's {found:.10g} by {value:.10g}" if value < found else
@@ -1645,7 +1658,7 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
         for _ in range(_PLANAR_CHECK_ROUNDS):
             at = (1.0 - _CURVED_CHECK) * value if math.isfinite(value) and value <= upper else upper
             u0 = np.concatenate([eps, phi]) if math.isfinite(value) else None
-            z = _planar_check(P, at, zkw, fc0.motion, None if u0 is None else u0 / np.linalg.norm(u0))
+            z = _planar_check(P, at, zkw, fc0.motion, None if u0 is None else u0 / np.linalg.norm(u0), zero_rtol)
             rounds += 1
             check_zeta = z.zeta_star / P.scale
             if z.zeta_star < -zero_rtol * P.scale:

@@ -132,3 +132,38 @@ def test_nominal_verdict_is_the_nominal_closure_verdict():
             assert fast.zeta_star == pytest.approx(np.min(fast.contact_margins), abs=1e-12 * P.scale)
             seen.add(bool(full.force_closure))
     assert seen == {True, False}
+
+
+# Algorithm 1's settings of rho_s's check (rho_s defaults, max_iter capped as _planar_check caps it)
+CHECK_ZKW = dict(seed=0, samples=1500, random_starts=200, n_polish=4, max_iter=robustness._PLANAR_CHECK_MAX_ITER,
+                 marginal_tol=1e-9)
+
+
+@pytest.mark.parametrize("k, kappa", [(7, 1.0), (155, 1.0), (199, 2.0)])
+def test_check_floor_keeps_the_verdict_and_attains_its_value(k, kappa):
+    # the check's Algorithm 1 drops SQP and joint lanes that cannot reach its zero test (floor): on these
+    # grasps (where its reported value moved) the verdict is that of the run without the floor, just below
+    # and just above rho^s, and the value is attained (re-evaluated independently by attained_zeta)
+    g = seeded_planar_face_grasp(k)
+    rs = rho_s(g, kappa, upper=10.0)
+    assert rs.checked
+    grasp, regs = robustness._resolve(g)
+    for at in (0.999 * rs.rho_s, 1.01 * rs.rho_s):
+        full = robustness._zeta(_problem(grasp, regs, kappa), at, **CHECK_ZKW, joint_band=False)
+        P = _problem(grasp, regs, kappa)
+        cut = robustness._zeta(P, at, **CHECK_ZKW, joint_band=False, floor=-1e-12 * P.scale)
+        assert (cut.zeta_star >= -1e-12 * P.scale) == (full.zeta_star >= -1e-12 * P.scale) == (at > rs.rho_s)
+        z = attained_zeta(grasp, cut.motion, cut.worst_contacts, kappa)
+        assert z.min() == pytest.approx(cut.zeta_star, abs=1e-9 * P.scale)
+
+
+def test_a_floor_above_every_value_returns_an_attained_value(wedge):
+    # every joint lane is dropped below an unreachable floor: the result is still attained (the SQP's best,
+    # no exception), a lower bound of zeta*
+    grasp, regs = robustness._resolve(wedge)
+    P = _problem(grasp, regs, 1.0)
+    cut = robustness._zeta(P, 2.0, **CHECK_ZKW, joint_band=False, floor=10.0 * P.scale)
+    full = zeta_star(wedge, 2.0)
+    z = attained_zeta(grasp, cut.motion, cut.worst_contacts)
+    assert z.min() == pytest.approx(cut.zeta_star, abs=1e-9 * P.scale)
+    assert cut.zeta_star <= full.zeta_star + 1e-12 * P.scale
