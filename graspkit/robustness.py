@@ -1072,7 +1072,8 @@ def _joint_polish(P: _Problem, rho: float, starts: list, known: Sequence[np.ndar
 _SQP_MEET = 0.1
 
 
-def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True, floor: float = -math.inf):
+def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True, floor: float = -math.inf,
+                   sqp_iter: int = 60):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
@@ -1082,9 +1083,10 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     whether a value reaches its zero test matters there).  The SQP's own rule for dropping starts is
     left relative to its best converged value: measured against the floor too, it dropped the start
     that shows seeded grasp 59's 300-sample search too high (tests/test_rho_s_planar_check.py), a
-    start below the floor by 3e-5 whose predicted gain was smaller.  Returns (best, converged ends,
-    starts left for the alternating ascent, method)."""
-    sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET)
+    start below the floor by 3e-5 whose predicted gain was smaller.  ``sqp_iter``: the SQP's
+    iteration limit (a start still not converged there goes on in the joint solver).  Returns (best,
+    converged ends, starts left for the alternating ascent, method)."""
+    sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET, max_iter=sqp_iter)
     method = "sample+sqp"
     best = None
     ends: list[np.ndarray] = []
@@ -1122,10 +1124,11 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
 
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
-          max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf) -> RobustnessResult:
+          max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf,
+          sqp_iter: int = 60) -> RobustnessResult:
     """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
     joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
-    solves stop below it too (:func:`_planar_polish`)."""
+    solves stop below it too; ``sqp_iter``: the SQP's iteration limit (:func:`_planar_polish`)."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1160,7 +1163,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band, floor)
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band, floor, sqp_iter)
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:
@@ -1475,6 +1478,13 @@ _PLANAR_CHECK_ROUNDS = 3
 #: cost of Algorithm 1 on random grasps is mostly the ascents from non-smooth optima).  Any motion it returns
 #: with zeta* >= 0 is attained, so the cap can only miss a consistent motion, never invent one.
 _PLANAR_CHECK_MAX_ITER = 10
+#: ... and at most this many SQP iterations (graspkit._alg1_planar.sqp; 60 in zeta_star): a start not converged
+#: by then goes on in the joint solver, which stops it once it cannot reach the zero test (``floor``).  On
+#: random grasps the check's starts crawl at non-smooth points, just below 0, to the SQP's limit (23 of 51
+#: checks on seeded grasps 0-299 ran 60 iterations).  With 15: on seeded grasps 0-299 at kappa 1 and 2 the same
+#: values, check rounds and notes; 1.08-1.10x less CPU than with 60 over the 101 of every other non-zero case (the
+#: two limits alternated in one process); 30 gave 1.05x.
+_PLANAR_CHECK_SQP_ITER = 15
 
 
 def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndarray,
@@ -1514,7 +1524,7 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
         # most, and on the wedge they cost the check 40 %: 82 -> 116 ms of one-thread CPU for rho^s)
         # and its joint solves stop once they cannot reach the zero test (the check's verdict; the value it
         # reports, an attained one, may then be lower than a full Algorithm 1's)
-        return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale)
+        return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale, sqp_iter=_PLANAR_CHECK_SQP_ITER)
     finally:
         # the given seeds are this check's own: P.seeds and the cache's entry as they were
         entry = _SEED_CACHE.get(key)

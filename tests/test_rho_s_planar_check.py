@@ -141,9 +141,10 @@ CHECK_ZKW = dict(seed=0, samples=1500, random_starts=200, n_polish=4, max_iter=r
 
 @pytest.mark.parametrize("k, kappa", [(7, 1.0), (155, 1.0), (199, 2.0)])
 def test_check_floor_keeps_the_verdict_and_attains_its_value(k, kappa):
-    # the check's Algorithm 1 drops SQP and joint lanes that cannot reach its zero test (floor): on these
-    # grasps (where its reported value moved) the verdict is that of the run without the floor, just below
-    # and just above rho^s, and the value is attained (re-evaluated independently by attained_zeta)
+    # the check's Algorithm 1 stops its joint lanes once they cannot reach its zero test (floor) and its SQP
+    # after _PLANAR_CHECK_SQP_ITER iterations: on these grasps (where its reported value moved) the verdict is
+    # that of the run without either, just below and just above rho^s, and the value is attained
+    # (re-evaluated independently by attained_zeta)
     g = seeded_planar_face_grasp(k)
     rs = rho_s(g, kappa, upper=10.0)
     assert rs.checked
@@ -151,7 +152,8 @@ def test_check_floor_keeps_the_verdict_and_attains_its_value(k, kappa):
     for at in (0.999 * rs.rho_s, 1.01 * rs.rho_s):
         full = robustness._zeta(_problem(grasp, regs, kappa), at, **CHECK_ZKW, joint_band=False)
         P = _problem(grasp, regs, kappa)
-        cut = robustness._zeta(P, at, **CHECK_ZKW, joint_band=False, floor=-1e-12 * P.scale)
+        cut = robustness._zeta(P, at, **CHECK_ZKW, joint_band=False, floor=-1e-12 * P.scale,
+                               sqp_iter=robustness._PLANAR_CHECK_SQP_ITER)
         assert (cut.zeta_star >= -1e-12 * P.scale) == (full.zeta_star >= -1e-12 * P.scale) == (at > rs.rho_s)
         z = attained_zeta(grasp, cut.motion, cut.worst_contacts, kappa)
         assert z.min() == pytest.approx(cut.zeta_star, abs=1e-9 * P.scale)
