@@ -228,8 +228,13 @@ def _adapted_inner_polytope(terms: WrenchTerms, pts: np.ndarray, tol: float, rto
 def _polish(terms: WrenchTerms, starts: list[np.ndarray], follow: str = "predict") -> tuple[np.ndarray, float]:
     """The best local maximum from ``starts``; a later start replaces an earlier one only when it is
     higher by more than ``POLISH_TIE * scale`` (symmetric grasps have distinct maxima of equal value,
-    and which of them wins must not depend on rounding)."""
+    and which of them wins must not depend on rounding).  ``follow="none"``: no local search, the best
+    start itself (a lower bound of zeta*: the verdict alone is wanted)."""
     best_u, best = None, -np.inf
+    if follow == "none":
+        vals = terms.h(np.array(starts))
+        k = int(np.argmax(vals))
+        return np.asarray(starts[k], dtype=float), float(vals[k])
     for u0 in starts:
         u, val = maximize_on_sphere(terms, u0, follow=follow)
         if best_u is None or val > best + POLISH_TIE * terms.scale:
@@ -250,7 +255,7 @@ def force_closure(
     bracket_rtol: float = 0.05,
     max_refinements: int = 60,
     marginal_tol: float = 1e-9,
-    _follow: str = "predict",  # the polish's barrier path (graspkit._barrier.maximize_on_sphere): private
+    _follow: str = "predict",  # the polish's barrier path (graspkit._barrier.maximize_on_sphere), "none": no polish; private
 ) -> ClosureResult:
     """Exact force-closure test and its quality :math:`\\zeta^*` (paper 003, Theorem 3, Algorithm 1).
 

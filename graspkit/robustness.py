@@ -863,15 +863,14 @@ def _nominal_closure(P: _Problem):
 
 def _nominal_verdict(P: _Problem):
     """The force-closure test of the nominal grasp for the planar direct rho^s, where only its verdict
-    and a seed for the check (:func:`_planar_check`) are used: the inner polytope refined only until
-    it certifies the verdict (``bracket_rtol=1``: the verdict is that of :func:`_nominal_closure`, whose
-    rounds only tighten the bracket further once the origin is inside, and the offset of the nearest
-    facet only grows with them), one facet polished on the predictor path.  Its motion may be another
-    local maximum than :func:`_nominal_closure`'s (seeded grasps 12 and 20: zeta*(0) lower by 7e-3
-    and 9e-3): it only seeds the check, which keeps it out of the seed cache of :func:`zeta_star`.  On
-    the wedge 6.3 ms of CPU against 11.8; on force-closure random grasps up to 4.5x less (seeded grasp
-    12: 18 against 83 ms)."""
-    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1)
+    is used: the inner polytope refined only until it certifies the verdict (``bracket_rtol=1``: the
+    verdict is that of :func:`_nominal_closure`, whose rounds only tighten the bracket further once the
+    origin is inside, and the offset of the nearest facet only grows with them), and no polish (its
+    ``zeta_star`` and ``motion`` are the best facet's: a lower bound).  Its motion seeds the check
+    (:func:`_planar_check`), which keeps it out of the seed cache of :func:`zeta_star`.  On the wedge
+    ~3 ms of CPU against 11.8; on force-closure random grasps up to ~5x less (seeded grasp 12: 83 ms
+    before)."""
+    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="none")
 
 
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
@@ -1492,7 +1491,10 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     r"""Algorithm 1 (:func:`_zeta` with the caller's settings ``zkw``, ``max_iter`` at most
     ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two
     rho-independent seeds given instead of recomputed: ``nominal`` (in place of :func:`_nominal_closure`'s
-    motion, the motion of the direct method's nominal test :func:`_nominal_verdict`) and, in place
+    motion, 12 ms on the wedge: the unpolished motion of the direct method's nominal test
+    :func:`_nominal_verdict`; with it, with the strict one or with a one-facet polish, the check gave the
+    same values, rounds and notes on seeded grasps 0-299 at kappa 1 and 2; without a nominal seed also, but it
+    then missed a too-high value of a weak search, seeded grasp 24 with 8 and 20 sphere samples) and, in place
     of :func:`_structural_seed`'s own 300-sample search, ``motion`` (the structural search's minimum,
     consistent at its value, above ``rho``: an ordinary candidate here).  Without the second the check
     would repeat a structural search: on the wedge 60 ms of CPU instead of 17 (a loaded machine; the

@@ -119,8 +119,8 @@ def test_check_leaves_alg1_seed_cache(wedge):
 
 def test_nominal_verdict_is_the_nominal_closure_verdict():
     # the direct method's nominal test stops refining the inner polytope once the verdict is certified and
-    # polishes one facet: the verdict (and whether the grasp is marginal) is that of the full test, and its
-    # zeta*(0) is attained (a value of h at its motion), so at most the full test's
+    # polishes nothing: the verdict (and whether the grasp is marginal) is that of the full test, and its
+    # zeta*(0) is attained (a value of h at its motion, the best facet's), so at most the full test's
     seen = set()
     for k in range(0, 60, 3):
         g = seeded_planar_face_grasp(k)
