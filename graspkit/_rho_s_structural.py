@@ -799,12 +799,20 @@ class _Fixed:
     def __init__(self, D: StructuralData, phi: np.ndarray):
         N, m = len(phi), D.m
         pn, po, pt = phi @ D.n.T, phi @ D.o.T, phi @ D.t.T
-        pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
         mu = D.mu[None]
-        self.a0 = (pr * D.n[None]).sum(-1)
-        self.y00 = mu * (pr * D.o[None]).sum(-1)
-        self.y01 = mu * (pr * D.t[None]).sum(-1)
-        self.y2 = np.broadcast_to(D.soc_mu_s[None] * pn, (N, m)).copy()
+        # the components (N, m) of phi x R0 (as _cross forms them) and their dot products with n, o, t summed in
+        # the order of numpy's sum over a last axis of 3 (from 0)
+        p0, p1, p2 = phi[:, 0:1], phi[:, 1:2], phi[:, 2:3]
+        r0, r1, r2 = D.R0[:, 0], D.R0[:, 1], D.R0[:, 2]
+        pr = (p1 * r2 - p2 * r1, p2 * r0 - p0 * r2, p0 * r1 - p1 * r0)
+
+        def dot(w):
+            return 0.0 + pr[0] * w[:, 0] + pr[1] * w[:, 1] + pr[2] * w[:, 2]
+
+        self.a0 = dot(D.n)
+        self.y00 = mu * dot(D.o)
+        self.y01 = mu * dot(D.t)
+        self.y2 = D.soc_mu_s[None] * pn
         self.ax1, self.ax2 = -pt, po  # d d_n / d x
         self.k = mu * pn  # d y0 / d x2 = -k, d y1 / d x1 = +k
         self.lin = D.lin_mu_s[None] * pn  # torsion term of the soft linear model
@@ -845,15 +853,43 @@ def _hess_blocks(F, D: StructuralData):
     """The constant Hessians of :meth:`_Fixed.hessians` split into the blocks the Newton system uses:
     for ``Hs`` (of a^2 - |y|^2) and ``GaGa`` (of the soft linear pair; ``None`` without one), the
     global block flattened (N, m, 16), the two columns of the global-x block (N, m, 4) each and the x
-    block (N, m, 3) as (xx11, xx12, xx22)."""
-    Hs, GaGa = F.hessians(D)
+    block (N, m, 3) as (xx11, xx12, xx22).
 
-    def split(H):
-        N, m = H.shape[:2]
-        return (np.ascontiguousarray(H[..., :4, :4]).reshape(N, m, 16), H[..., :4, 4].copy(), H[..., :4, 5].copy(),
-                np.stack([H[..., 4, 4], H[..., 4, 5], H[..., 5, 5]], axis=-1))
+    Built entry by entry from the gradients (``Ga``, ``Gy0``, ``Gy1`` of :meth:`_Fixed.hessians`, whose
+    x-columns are ``(ax1, ax2)``, ``(0, -k)`` and ``(k, 0)``): the same products and sums as the full
+    (N, m, 6, 6) outer products, without forming them (27 of the 36 entries are used)."""
+    N, m = F.a0.shape
+    # the global columns (., m, 4) of the three gradients; theta: -gamma in Ga, 0 in Gy0 and Gy1.  Only Ga's theta
+    # entry depends on the problem, through gamma, which is the same for every problem when the blocks are built
+    # (phase 1 or warm phase 2): then the global block is formed once and copied to the N problems
+    gam = F.gamma if F.gamma.min() < F.gamma.max() else F.gamma[:1]
+    Ga = np.zeros((len(gam), m, 4))
+    Ga[..., 0:3] = D.n
+    Ga[..., 3] = -gam[:, None]
+    Gy0 = np.zeros((1, m, 4))
+    Gy0[..., 0:3] = D.mu[:, None] * D.o
+    Gy1 = np.zeros((1, m, 4))
+    Gy1[..., 0:3] = D.mu[:, None] * D.t
+    ax1, ax2, k = F.ax1, F.ax2, F.k
+    mk = -k
 
-    return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
+    def outer(u, v):
+        return u[..., :, None] * v[..., None, :]
+
+    GaGa = outer(Ga, Ga).reshape(-1, m, 16)
+    Hs = 2 * GaGa - 2 * (outer(Gy0, Gy0) + outer(Gy1, Gy1)).reshape(1, m, 16)
+    # global-x columns: x1 (Ga: ax1, Gy0: 0, Gy1: k) and x2 (Ga: ax2, Gy0: -k, Gy1: 0)
+    ga1, ga2 = Ga * ax1[..., None], Ga * ax2[..., None]
+    hs1 = 2 * ga1 - 2 * (Gy0 * 0.0 + Gy1 * k[..., None])
+    hs2 = 2 * ga2 - 2 * (Gy0 * mk[..., None] + Gy1 * 0.0)
+    # x block: (x1, x1), (x1, x2), (x2, x2)
+    aa = (ax1 * ax1, ax1 * ax2, ax2 * ax2)
+    xs = np.stack([2 * aa[0] - 2 * (0.0 * 0.0 + k * k), 2 * aa[1] - 2 * (0.0 * mk + k * 0.0),
+                   2 * aa[2] - 2 * (mk * mk + 0.0 * 0.0)], axis=-1)
+    out = (np.broadcast_to(Hs, (N, m, 16)).copy(), hs1, hs2, xs)
+    if not D.spin_lin.any():
+        return out + (None,) * 4
+    return out + (np.broadcast_to(GaGa, (N, m, 16)).copy(), ga1, ga2, np.stack(aa, axis=-1))
 
 
 #: the entries of the blocks of :func:`_hess_blocks` in the row or column of theta (index 3 of the globals)
