@@ -529,6 +529,13 @@ def _sum_contacts(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def _contact_sum(q: np.ndarray) -> np.ndarray:
+    """``q`` (N, m, k) summed over its contact axis 1, equal bit for bit to ``q.sum(1)`` (numpy adds a middle axis in
+    order, from 0), through a contact-major copy whose rows are added whole (a middle-axis sum over a short last
+    axis runs numpy's inner loop N m times)."""
+    return np.ascontiguousarray(q.transpose(1, 0, 2)).sum(0)
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -911,6 +918,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     F = _Fixed(D, phi)
     nu = D.nu
     n_, o_, t_ = D.n.T, D.o.T, D.t.T
+    nT, oT, tT = (np.ascontiguousarray(w_) for w_ in (n_, o_, t_))  # their rows (m,) per coordinate
     mu = D.mu[None]
     spin = D.spin_lin[None] if D.spin_lin.any() else None
     e = np.zeros((N, 3))
@@ -986,12 +994,13 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
         a2 = 2 * a
-        # the three epsilon columns at once (the same elementwise operations as one column at a time)
-        U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
-        U[..., 3] = -2 * a * F.gamma[:, None]
-        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
-        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
-        U *= inv[..., None]
+        # column by column on (N, m) arrays (a trailing broadcast over 3 or 6 columns is several times slower),
+        # each the same elementwise operations: grad(s) then times 1 / s
+        for j in range(3):
+            U[..., j] = (a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])) * inv
+        U[..., 3] = -2 * a * F.gamma[:, None] * inv
+        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k) * inv
+        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k) * inv
         gl = -U
         if spin is not None:
             lm = np.where(spin, a - F.lin, 1.0)
@@ -1032,7 +1041,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         Hg0[..., 3] += gbt * gbx0
         Hg1[..., 3] += gbt * gbx1
         # global part: objective and the epsilon ball; Schur complement of the x blocks
-        gg = gl[..., :4].sum(1)
+        gg = _contact_sum(gl[..., :4])
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
@@ -1043,7 +1052,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         HI1 = Hg0 * i01[..., None] + Hg1 * i11[..., None]
         S -= np.swapaxes(HI0, 1, 2) @ Hg0 + np.swapaxes(HI1, 1, 2) @ Hg1
         gx0, gx1 = gl[..., 4], gl[..., 5]
-        rhs = -(gg - (HI0 * gx0[..., None] + HI1 * gx1[..., None]).sum(1))
+        rhs = -(gg - _contact_sum(HI0 * gx0[..., None] + HI1 * gx1[..., None]))
         try:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
