@@ -255,14 +255,20 @@ def _cone_generators(N: np.ndarray, tol: float = 1e-10) -> np.ndarray:
     J = len(N)
     out = [_cone_generators_k(N, k, tol) for k in (2, 3)]
     subs = _subsets(J, 4)
-    a, b, c, d = (N[subs[:, k]] for k in range(4))
+    # the coordinates (S,) of the four rows of each subset; u . (v x w) as _cross forms v x w, summed in the order
+    # of numpy's sum over a last axis of 3 (from 0), with the products v x w shared by two minors formed once
+    a, b, c, d = ([N[subs[:, k], j] for j in range(3)] for k in range(4))
 
-    def det3(u, v, w):
-        return (u * _cross(v, w)).sum(-1)
+    def cross(v, w):
+        return v[1] * w[2] - v[2] * w[1], v[2] * w[0] - v[0] * w[2], v[0] * w[1] - v[1] * w[0]
 
-    minors = np.stack([det3(b, c, d), -det3(a, c, d), det3(a, b, d), -det3(a, b, c)], axis=1)  # (S, 4)
+    def dot(u, q):
+        return 0.0 + u[0] * q[0] + u[1] * q[1] + u[2] * q[2]
+
+    cd = cross(c, d)
+    minors = np.stack([dot(b, cd), -dot(a, cd), dot(a, cross(b, d)), -dot(a, cross(b, c))], axis=1)  # (S, 4)
     total = minors.sum(1)  # = -+ det [N_S^T; 1^T]
-    scale = np.prod(np.sqrt(1.0 + (N[subs] ** 2).sum(-1)), axis=1)
+    scale = np.prod(np.sqrt(1.0 + (N**2).sum(-1))[subs], axis=1)  # per row once (the same values)
     ok = np.abs(total) > 1e-9 * scale
     y = minors[ok] / total[ok, None]
     good = y.min(1) > tol
