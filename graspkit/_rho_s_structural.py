@@ -492,6 +492,9 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
     N = len(dec)
     alpha = np.ones(N)
     todo = todo.copy()
+    # the Armijo bound f0 - alpha dec / 4 + 1e-13 |f0| (alpha dec / 4 = alpha (dec / 4): scalings by powers of 2)
+    qd = 0.25 * dec
+    tol = None if f0 is None else 1e-13 * np.abs(f0)
     j = 0
     while j < halvings:
         left = np.flatnonzero(todo)
@@ -501,7 +504,7 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
         al = _POW2[j:j + k]
         if j > 0 and left.size <= subset * N:
             ft = fun(al[:, None], left)
-            good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
+            good = np.isfinite(ft) & (ft <= f0[left] - al[:, None] * qd[left] + tol[left])
             hit = good.any(0)
             alpha[left[hit]] = al[good.argmax(0)[hit]]
             todo[left[hit]] = False
@@ -512,9 +515,10 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
             A[1:, 0] = al
             ft = fun(A)
             f0, ft = ft[0], ft[1:]
+            tol = 1e-13 * np.abs(f0)
         else:
             ft = fun(al[:, None])
-        good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
+        good = np.isfinite(ft) & (ft <= f0 - al[:, None] * qd + tol) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
         todo &= ~hit
@@ -919,6 +923,9 @@ _THETA_COLS = ((slice(3, 16, 4), slice(12, 16)), (3,), (3,), ()) * 2
 
 _TWO_EYE3 = 2 * np.eye(3)
 
+#: from this many problems on, _fixed_solve forms its per-contact blocks column by column (fewer, faster passes over
+#: the data; below, fewer numpy calls): the same values either way
+WIDE_BATCH = 8
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
 #: the prune of solve_v also bounds the least final value by the attained t of an unfinished phase-2 problem plus
@@ -1009,13 +1016,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
         a2 = 2 * a
-        # column by column on (N, m) arrays (a trailing broadcast over 3 or 6 columns is several times slower),
-        # each the same elementwise operations: grad(s) then times 1 / s
-        for j in range(3):
-            U[..., j] = (a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])) * inv
-        U[..., 3] = -2 * a * F.gamma[:, None] * inv
-        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k) * inv
-        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k) * inv
+        if N >= WIDE_BATCH:
+            # column by column on (N, m) arrays (a trailing broadcast over 3 or 6 columns is several times slower
+            # per element), each the same elementwise operations: grad(s) then times 1 / s
+            for j in range(3):
+                U[..., j] = (a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])) * inv
+            U[..., 3] = -2 * a * F.gamma[:, None] * inv
+            U[..., 4] = 2 * (a * F.ax1 - y1 * F.k) * inv
+            U[..., 5] = 2 * (a * F.ax2 + y0 * F.k) * inv
+        else:  # fewer numpy calls
+            U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
+            U[..., 3] = -2 * a * F.gamma[:, None]
+            U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
+            U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
+            U *= inv[..., None]
         gl = -U
         if spin is not None:
             lm = np.where(spin, a - F.lin, 1.0)
@@ -1056,7 +1070,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         Hg0[..., 3] += gbt * gbx0
         Hg1[..., 3] += gbt * gbx1
         # global part: objective and the epsilon ball; Schur complement of the x blocks
-        gg = _contact_sum(gl[..., :4])
+        gg = _contact_sum(gl[..., :4]) if N >= WIDE_BATCH else gl[..., :4].sum(1)
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
@@ -1067,7 +1081,8 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         HI1 = Hg0 * i01[..., None] + Hg1 * i11[..., None]
         S -= np.swapaxes(HI0, 1, 2) @ Hg0 + np.swapaxes(HI1, 1, 2) @ Hg1
         gx0, gx1 = gl[..., 4], gl[..., 5]
-        rhs = -(gg - _contact_sum(HI0 * gx0[..., None] + HI1 * gx1[..., None]))
+        hg = HI0 * gx0[..., None] + HI1 * gx1[..., None]
+        rhs = -(gg - (_contact_sum(hg) if N >= WIDE_BATCH else hg.sum(1)))
         try:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
