@@ -779,7 +779,7 @@ class _Batch:
             decpos = decpos * f
         # every argument is a quadratic polynomial in the step length (bilinear in (w, x)): fit it
         # exactly from three evaluations, then the backtracking trials are cheap
-        P1m = self._parts(np.stack([g + dg, g - dg]), np.stack([x + dx, x - dx]))  # both ends at once
+        P1m = self._parts(np.array([g + dg, g - dg]), np.array([x + dx, x - dx]))  # both ends at once
 
         def quad(k):
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
@@ -1267,7 +1267,7 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
     left uncentred later), the batch is solved again with the finished values only, so that every cut has
     ``ub`` at least the least final value, as :func:`search` needs."""
     phi = np.asarray(phi, dtype=float)
-    phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
+    phi = phi / np.sqrt((phi * phi).sum(1))[:, None]  # = np.linalg.norm(phi, axis=1, keepdims=True), without its overhead
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
     # boundary: its Newton terms divide by 0, and its step is discarded (``dg[done] = 0``)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -1346,7 +1346,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
         if more.any():
             # re-centre the chart: phi = phi0 + B w normalised, scale e accordingly
             phi = bt._phi(g)[more]
-            nrm = np.linalg.norm(phi, axis=1)
+            nrm = np.sqrt((phi * phi).sum(1))  # = np.linalg.norm(phi, axis=1)
             bt.phi0[more] = phi / nrm[:, None]
             bt.B[more] = tangent_basis(bt.phi0[more])
             g[more, 0:3] /= nrm[:, None]
@@ -1358,7 +1358,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
             tau[more] = new
             stage_its[more] = 0
     phi = bt._phi(g)
-    nrm = np.linalg.norm(phi, axis=1)
+    nrm = np.sqrt((phi * phi).sum(1))  # = np.linalg.norm(phi, axis=1)
     # unit phi: e and the cone arguments scale by 1 / |phi|, and so does the relaxation
     warm = (g[:, 0:3] / nrm[:, None], g[:, 5].copy(), x, tau, bt.shift / nrm)
     return phi / nrm[:, None], finished & ~forced, g[:, 5].copy(), warm, it
@@ -1753,6 +1753,21 @@ def _screened_chords(D: StructuralData, b: float, best: float | None):
     the swing ``asin(2 b / nd)`` of an axis through both discs of radius ``b``.  Left out: coincident nominal
     points, and, when ``best`` is given and ``2 b < nd``, the pairs whose whole swing cap the closed-form
     bound :func:`graspkit._rho_s_bound.cap_screen` puts above ``best``."""
+    hit = _CHORDS[0]
+    if hit is not None and hit[0] is D and hit[1] == b and hit[2] == best:  # step 6 (a) then (c), best unchanged
+        yield from hit[3]
+        return
+    out = list(_chords(D, b, best))
+    _CHORDS[0] = (D, b, best, out)
+    yield from out
+
+
+#: the last result of _screened_chords (its data, b, best and chords: step 6 (c) asks again with the same best)
+_CHORDS: list = [None]
+
+
+def _chords(D: StructuralData, b: float, best: float | None):
+    """The chords of :func:`_screened_chords`, computed."""
     from . import _rho_s_bound as bd
 
     H = np.flatnonzero(_hard(D))
