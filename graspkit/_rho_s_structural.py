@@ -342,31 +342,23 @@ def _normal_rays(n: np.ndarray, tol: float = 1e-10) -> np.ndarray:
     return np.array(out).reshape(-1, m)
 
 
-def _screen_parts(D: StructuralData, phi: np.ndarray):
-    """``phi x R0`` (N, m, 3) and its components along the normals (N, m), as both screens form them (a row of
-    these depends on its own direction only: the rows of a subset of directions are the same values)."""
-    pr = _cross(phi[:, None, :], D.R0[None])
-    return pr, np.einsum("nmk,mk->nm", pr, D.n)
-
-
-def relaxed_lower_bound(D: StructuralData, phi: np.ndarray, parts=None) -> np.ndarray:
+def relaxed_lower_bound(D: StructuralData, phi: np.ndarray) -> np.ndarray:
     r"""A lower bound of v(phi) (scaled units), shape (N,): the frictionless relaxation.
 
     Every model has :math:`\zeta_i \le d_n = n_i^T\varepsilon + c_i + a_i^Tx_i`, so v is at least the smallest
     ``T`` for which :math:`n_i^T\varepsilon + c_i + T\|a_i\| \ge 0` has a solution; by Farkas' lemma that is
     :math:`\max_y -\sum y_i c_i / \sum y_i \|a_i\|` over the generators ``y`` of
     :math:`\{y\ge 0: \sum y_i n_i = 0\}` (``inf`` when a generator has ``sum y_i ||a_i|| = 0`` and
-    ``sum y_i c_i < 0``).  ``-inf`` (no bound) when the generators were not enumerated.  ``parts``:
-    :func:`_screen_parts` at ``phi`` when known."""
+    ``sum y_i c_i < 0``).  ``-inf`` (no bound) when the generators were not enumerated."""
     if D.rays is None or len(D.rays) == 0:
         return np.full(len(phi), -np.inf)
-    c0 = (_screen_parts(D, phi) if parts is None else parts)[1]
+    c0 = np.einsum("nmk,mk->nm", _cross(phi[:, None, :], D.R0[None]), D.n)
     na = np.hypot(phi @ D.t.T, phi @ D.o.T)
     num = -(c0 @ D.rays.T)
     return _farkas_max(num, na @ D.rays.T)
 
 
-def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0, parts=None) -> np.ndarray:
+def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0) -> np.ndarray:
     r"""A lower bound of v(phi) (scaled units), shape (N,): the polyhedral relaxation of the cones.
 
     Every model has :math:`\zeta_i \le d_n - \mu_i\|(d_o, d_t)\| \le d_n - \mu_i\,\xi^T(d_o, d_t)` for every unit
@@ -378,14 +370,13 @@ def friction_lower_bound(D: StructuralData, phi: np.ndarray, relax: float = 0.0,
     :math:`v \ge -\sum_j y_j(c_j + r) / \sum_j y_j\|g_j\|` (``inf`` when the denominator vanishes and the
     numerator is positive), here less :math:`E\,|\sum_j y_jN_j| / \sum_j y_j\|g_j\|` for the rounding of the
     generators (``E`` the radius of the epsilon ball of the barrier problems, which holds every
-    translation they consider).  ``-inf`` (no bound) when ``D`` has no friction rows.  ``parts``:
-    :func:`_screen_parts` at ``phi`` when known."""
+    translation they consider).  ``-inf`` (no bound) when ``D`` has no friction rows."""
     if D.frays is None or len(D.frays) == 0:
         return np.full(len(phi), -np.inf)
     i, xi = D.frow, D.fxi
     mu = D.mu[i]
-    pr, pn0 = _screen_parts(D, phi) if parts is None else parts  # phi x R0 (N, m, 3), its normal components
-    a0 = pn0[:, i]
+    pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
+    a0 = np.einsum("nmk,mk->nm", pr, D.n)[:, i]
     bo = np.einsum("nmk,mk->nm", pr, D.o)[:, i]
     bt = np.einsum("nmk,mk->nm", pr, D.t)[:, i]
     pn, po, pt = (phi @ D.n.T)[:, i], (phi @ D.o.T)[:, i], (phi @ D.t.T)[:, i]
@@ -575,6 +566,7 @@ class _Batch:
         self.beta = np.ones(self.N)
         self.T = np.zeros(self.N)
         self.sigma = np.ones(self.N)
+        self.next_parts = None  # _parts at the point step returned, when known (see step)
 
     # -- quantities --------------------------------------------------------------------------
     def _phi(self, g):
@@ -760,7 +752,8 @@ class _Batch:
     def step(self, g, x, tau, active, scale=None):
         """One damped Newton step for the active problems; returns (g, x, decrement^2).  ``scale`` (N,):
         factors of the Newton directions (the predictor of :func:`refine`)."""
-        P0 = self._parts(g, x)
+        P0 = self._parts(g, x) if self.next_parts is None else self.next_parts
+        self.next_parts = None
         dg, dx, dec = self.newton(g, x, tau, P0)
         idle = ~active
         dg[idle] = 0.0
@@ -815,6 +808,11 @@ class _Batch:
 
         alpha = _backtrack_trials(f, decpos, active)
         alpha[idle] = 0.0
+        if (alpha[active] == 1.0).all():
+            # every active problem took its whole step and the idle ones none (d = 0): the new point is g + dg,
+            # x + dx exactly (1 d = d, 0 d = 0), where P1m was formed (the same operations on a slice of a stack):
+            # the parts of the next step, unless the caller moves the point or the chart first (refine clears them)
+            self.next_parts = tuple(q[0] for q in P1m)
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
 
@@ -1344,6 +1342,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
         done |= drop
         more = cen & ~done
         if more.any():
+            bt.next_parts = None  # the point and the chart move
             # re-centre the chart: phi = phi0 + B w normalised, scale e accordingly
             phi = bt._phi(g)[more]
             nrm = np.sqrt((phi * phi).sum(1))  # = np.linalg.norm(phi, axis=1)
@@ -1490,16 +1489,14 @@ def search(D: StructuralData, cap: float, *, samples: int = 300, circle_points: 
         parts.append(normal_circles(D, circle_points))
     P = np.vstack(parts + [seeds])
     is_seed = np.arange(len(P)) >= len(P) - len(seeds)
-    sp = _screen_parts(D, P)  # shared by the two screens
-    lb = relaxed_lower_bound(D, P, parts=sp)
+    lb = relaxed_lower_bound(D, P)
     keep = lb <= cap * (1 + 1e-9)  # the others are certainly infeasible below the cap
     P, is_seed = P[keep], is_seed[keep]
-    sp = (sp[0][keep], sp[1][keep])
     if len(P) == 0:
         return SearchResult(np.inf, fibonacci_sphere(1)[0], np.zeros(3), np.zeros((D.m, 2)), 0.0, [], 0, 0, True)
     # the friction screen: directions certainly infeasible below the cap, even relaxed as phase 1 may relax
     # a problem (zeta_i >= -3 nu tau_stall), keep their place among the neighbours with v = inf unsolved
-    flb = friction_lower_bound(D, P, relax=3 * D.nu * TAU_STALL, parts=sp)
+    flb = friction_lower_bound(D, P, relax=3 * D.nu * TAU_STALL)
     todo = flb <= cap * (1 + 1e-9)
     prune = None
     if coarse_slack is not None:  # seeds are never pruned
