@@ -1138,7 +1138,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
         f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
-        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5, first=8, chunk=8)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
