@@ -52,6 +52,11 @@ the trials in a contact-major layout whose contact sums follow numpy's order for
 (:func:`_sum_contacts`), later trials on the problems still searching only (each problem's value depends on
 its own data).  The BLAS products and solves keep their shapes: a problem solved in a smaller batch may
 differ by an ulp (tests/test_structural_search_speed.py), so the compaction policy is part of the result.
+Cheaper forms of the same operations (tests/test_structural_exact_forms.py): the constant Hessian blocks built
+from the gradient columns (the 27 entries used, formed once per batch for a uniform ``gamma``), per-contact
+columns and contact-major sums from ``WIDE_BATCH`` problems on (a trailing broadcast over 3 to 6 columns
+costs several times more per element), and in :func:`refine` the parts at ``g + dg`` of a step every problem
+took whole reused by the next step.
 
 Degenerate directions: when the best placement puts a contact exactly on the rotation axis
 (:math:`\delta_i = 0`, at the apex of its cone) the feasible set has an empty interior and
