@@ -52,6 +52,11 @@ the trials in a contact-major layout whose contact sums follow numpy's order for
 (:func:`_sum_contacts`), later trials on the problems still searching only (each problem's value depends on
 its own data).  The BLAS products and solves keep their shapes: a problem solved in a smaller batch may
 differ by an ulp (tests/test_structural_search_speed.py), so the compaction policy is part of the result.
+Cheaper forms of the same operations (tests/test_structural_exact_forms.py): the constant Hessian blocks built
+from the gradient columns (the 27 entries used, formed once per batch for a uniform ``gamma``), per-contact
+columns and contact-major sums from ``WIDE_BATCH`` problems on (a trailing broadcast over 3 to 6 columns
+costs several times more per element), and in :func:`refine` the parts at ``g + dg`` of a step every problem
+took whole reused by the next step.
 
 Degenerate directions: when the best placement puts a contact exactly on the rotation axis
 (:math:`\delta_i = 0`, at the apex of its cone) the feasible set has an empty interior and
@@ -255,14 +260,20 @@ def _cone_generators(N: np.ndarray, tol: float = 1e-10) -> np.ndarray:
     J = len(N)
     out = [_cone_generators_k(N, k, tol) for k in (2, 3)]
     subs = _subsets(J, 4)
-    a, b, c, d = (N[subs[:, k]] for k in range(4))
+    # the coordinates (S,) of the four rows of each subset; u . (v x w) as _cross forms v x w, summed in the order
+    # of numpy's sum over a last axis of 3 (from 0), with the products v x w shared by two minors formed once
+    a, b, c, d = ([N[subs[:, k], j] for j in range(3)] for k in range(4))
 
-    def det3(u, v, w):
-        return (u * _cross(v, w)).sum(-1)
+    def cross(v, w):
+        return v[1] * w[2] - v[2] * w[1], v[2] * w[0] - v[0] * w[2], v[0] * w[1] - v[1] * w[0]
 
-    minors = np.stack([det3(b, c, d), -det3(a, c, d), det3(a, b, d), -det3(a, b, c)], axis=1)  # (S, 4)
+    def dot(u, q):
+        return 0.0 + u[0] * q[0] + u[1] * q[1] + u[2] * q[2]
+
+    cd = cross(c, d)
+    minors = np.stack([dot(b, cd), -dot(a, cd), dot(a, cross(b, d)), -dot(a, cross(b, c))], axis=1)  # (S, 4)
     total = minors.sum(1)  # = -+ det [N_S^T; 1^T]
-    scale = np.prod(np.sqrt(1.0 + (N[subs] ** 2).sum(-1)), axis=1)
+    scale = np.prod(np.sqrt(1.0 + (N**2).sum(-1))[subs], axis=1)  # per row once (the same values)
     ok = np.abs(total) > 1e-9 * scale
     y = minors[ok] / total[ok, None]
     good = y.min(1) > tol
@@ -477,6 +488,9 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
     N = len(dec)
     alpha = np.ones(N)
     todo = todo.copy()
+    # the Armijo bound f0 - alpha dec / 4 + 1e-13 |f0| (alpha dec / 4 = alpha (dec / 4): scalings by powers of 2)
+    qd = 0.25 * dec
+    tol = None if f0 is None else 1e-13 * np.abs(f0)
     j = 0
     while j < halvings:
         left = np.flatnonzero(todo)
@@ -486,7 +500,7 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
         al = _POW2[j:j + k]
         if j > 0 and left.size <= subset * N:
             ft = fun(al[:, None], left)
-            good = np.isfinite(ft) & (ft <= f0[left] - 0.25 * al[:, None] * dec[left] + 1e-13 * np.abs(f0[left]))
+            good = np.isfinite(ft) & (ft <= f0[left] - al[:, None] * qd[left] + tol[left])
             hit = good.any(0)
             alpha[left[hit]] = al[good.argmax(0)[hit]]
             todo[left[hit]] = False
@@ -497,9 +511,10 @@ def _backtrack_trials(fun, dec: np.ndarray, todo: np.ndarray, first: int = 4, ch
             A[1:, 0] = al
             ft = fun(A)
             f0, ft = ft[0], ft[1:]
+            tol = 1e-13 * np.abs(f0)
         else:
             ft = fun(al[:, None])
-        good = np.isfinite(ft) & (ft <= f0 - 0.25 * al[:, None] * dec + 1e-13 * np.abs(f0)) & todo
+        good = np.isfinite(ft) & (ft <= f0 - al[:, None] * qd + tol) & todo
         hit = good.any(0)
         alpha[hit] = al[good.argmax(0)[hit]]
         todo &= ~hit
@@ -529,6 +544,13 @@ def _sum_contacts(q: np.ndarray) -> np.ndarray:
     return out
 
 
+def _contact_sum(q: np.ndarray) -> np.ndarray:
+    """``q`` (N, m, k) summed over its contact axis 1, equal bit for bit to ``q.sum(1)`` (numpy adds a middle axis in
+    order, from 0), through a contact-major copy whose rows are added whole (a middle-axis sum over a short last
+    axis runs numpy's inner loop N m times)."""
+    return np.ascontiguousarray(q.transpose(1, 0, 2)).sum(0)
+
+
 class _Batch:
     """State of N barrier problems.  Local variable layout of contact i: globals ``g`` =
     ``(e0, e1, e2, [w0, w1,] theta)`` (``p`` of them), then ``x_i`` (2)."""
@@ -549,6 +571,7 @@ class _Batch:
         self.beta = np.ones(self.N)
         self.T = np.zeros(self.N)
         self.sigma = np.ones(self.N)
+        self.next_parts = None  # _parts at the point step returned, when known (see step)
 
     # -- quantities --------------------------------------------------------------------------
     def _phi(self, g):
@@ -734,7 +757,8 @@ class _Batch:
     def step(self, g, x, tau, active, scale=None):
         """One damped Newton step for the active problems; returns (g, x, decrement^2).  ``scale`` (N,):
         factors of the Newton directions (the predictor of :func:`refine`)."""
-        P0 = self._parts(g, x)
+        P0 = self._parts(g, x) if self.next_parts is None else self.next_parts
+        self.next_parts = None
         dg, dx, dec = self.newton(g, x, tau, P0)
         idle = ~active
         dg[idle] = 0.0
@@ -753,7 +777,7 @@ class _Batch:
             decpos = decpos * f
         # every argument is a quadratic polynomial in the step length (bilinear in (w, x)): fit it
         # exactly from three evaluations, then the backtracking trials are cheap
-        P1m = self._parts(np.stack([g + dg, g - dg]), np.stack([x + dx, x - dx]))  # both ends at once
+        P1m = self._parts(np.array([g + dg, g - dg]), np.array([x + dx, x - dx]))  # both ends at once
 
         def quad(k):
             q0, q1, qm = P0[k], P1m[k][0], P1m[k][1]
@@ -789,6 +813,11 @@ class _Batch:
 
         alpha = _backtrack_trials(f, decpos, active)
         alpha[idle] = 0.0
+        if (alpha[active] == 1.0).all():
+            # every active problem took its whole step and the idle ones none (d = 0): the new point is g + dg,
+            # x + dx exactly (1 d = d, 0 d = 0), where P1m was formed (the same operations on a slice of a stack):
+            # the parts of the next step, unless the caller moves the point or the chart first (refine clears them)
+            self.next_parts = tuple(q[0] for q in P1m)
         return g + alpha[:, None] * dg, x + alpha[:, None, None] * dx, dec
 
 
@@ -799,12 +828,20 @@ class _Fixed:
     def __init__(self, D: StructuralData, phi: np.ndarray):
         N, m = len(phi), D.m
         pn, po, pt = phi @ D.n.T, phi @ D.o.T, phi @ D.t.T
-        pr = _cross(phi[:, None, :], D.R0[None])  # phi x R0, (N, m, 3)
         mu = D.mu[None]
-        self.a0 = (pr * D.n[None]).sum(-1)
-        self.y00 = mu * (pr * D.o[None]).sum(-1)
-        self.y01 = mu * (pr * D.t[None]).sum(-1)
-        self.y2 = np.broadcast_to(D.soc_mu_s[None] * pn, (N, m)).copy()
+        # the components (N, m) of phi x R0 (as _cross forms them) and their dot products with n, o, t summed in
+        # the order of numpy's sum over a last axis of 3 (from 0)
+        p0, p1, p2 = phi[:, 0:1], phi[:, 1:2], phi[:, 2:3]
+        r0, r1, r2 = D.R0[:, 0], D.R0[:, 1], D.R0[:, 2]
+        pr = (p1 * r2 - p2 * r1, p2 * r0 - p0 * r2, p0 * r1 - p1 * r0)
+
+        def dot(w):
+            return 0.0 + pr[0] * w[:, 0] + pr[1] * w[:, 1] + pr[2] * w[:, 2]
+
+        self.a0 = dot(D.n)
+        self.y00 = mu * dot(D.o)
+        self.y01 = mu * dot(D.t)
+        self.y2 = D.soc_mu_s[None] * pn
         self.ax1, self.ax2 = -pt, po  # d d_n / d x
         self.k = mu * pn  # d y0 / d x2 = -k, d y1 / d x1 = +k
         self.lin = D.lin_mu_s[None] * pn  # torsion term of the soft linear model
@@ -845,15 +882,43 @@ def _hess_blocks(F, D: StructuralData):
     """The constant Hessians of :meth:`_Fixed.hessians` split into the blocks the Newton system uses:
     for ``Hs`` (of a^2 - |y|^2) and ``GaGa`` (of the soft linear pair; ``None`` without one), the
     global block flattened (N, m, 16), the two columns of the global-x block (N, m, 4) each and the x
-    block (N, m, 3) as (xx11, xx12, xx22)."""
-    Hs, GaGa = F.hessians(D)
+    block (N, m, 3) as (xx11, xx12, xx22).
 
-    def split(H):
-        N, m = H.shape[:2]
-        return (np.ascontiguousarray(H[..., :4, :4]).reshape(N, m, 16), H[..., :4, 4].copy(), H[..., :4, 5].copy(),
-                np.stack([H[..., 4, 4], H[..., 4, 5], H[..., 5, 5]], axis=-1))
+    Built entry by entry from the gradients (``Ga``, ``Gy0``, ``Gy1`` of :meth:`_Fixed.hessians`, whose
+    x-columns are ``(ax1, ax2)``, ``(0, -k)`` and ``(k, 0)``): the same products and sums as the full
+    (N, m, 6, 6) outer products, without forming them (27 of the 36 entries are used)."""
+    N, m = F.a0.shape
+    # the global columns (., m, 4) of the three gradients; theta: -gamma in Ga, 0 in Gy0 and Gy1.  Only Ga's theta
+    # entry depends on the problem, through gamma, which is the same for every problem when the blocks are built
+    # (phase 1 or warm phase 2): then the global block is formed once and copied to the N problems
+    gam = F.gamma if F.gamma.min() < F.gamma.max() else F.gamma[:1]
+    Ga = np.zeros((len(gam), m, 4))
+    Ga[..., 0:3] = D.n
+    Ga[..., 3] = -gam[:, None]
+    Gy0 = np.zeros((1, m, 4))
+    Gy0[..., 0:3] = D.mu[:, None] * D.o
+    Gy1 = np.zeros((1, m, 4))
+    Gy1[..., 0:3] = D.mu[:, None] * D.t
+    ax1, ax2, k = F.ax1, F.ax2, F.k
+    mk = -k
 
-    return split(Hs) + (split(GaGa) if D.spin_lin.any() else (None,) * 4)
+    def outer(u, v):
+        return u[..., :, None] * v[..., None, :]
+
+    GaGa = outer(Ga, Ga).reshape(-1, m, 16)
+    Hs = 2 * GaGa - 2 * (outer(Gy0, Gy0) + outer(Gy1, Gy1)).reshape(1, m, 16)
+    # global-x columns: x1 (Ga: ax1, Gy0: 0, Gy1: k) and x2 (Ga: ax2, Gy0: -k, Gy1: 0)
+    ga1, ga2 = Ga * ax1[..., None], Ga * ax2[..., None]
+    hs1 = 2 * ga1 - 2 * (Gy0 * 0.0 + Gy1 * k[..., None])
+    hs2 = 2 * ga2 - 2 * (Gy0 * mk[..., None] + Gy1 * 0.0)
+    # x block: (x1, x1), (x1, x2), (x2, x2)
+    aa = (ax1 * ax1, ax1 * ax2, ax2 * ax2)
+    xs = np.stack([2 * aa[0] - 2 * (0.0 * 0.0 + k * k), 2 * aa[1] - 2 * (0.0 * mk + k * 0.0),
+                   2 * aa[2] - 2 * (mk * mk + 0.0 * 0.0)], axis=-1)
+    out = (np.broadcast_to(Hs, (N, m, 16)).copy(), hs1, hs2, xs)
+    if not D.spin_lin.any():
+        return out + (None,) * 4
+    return out + (np.broadcast_to(GaGa, (N, m, 16)).copy(), ga1, ga2, np.stack(aa, axis=-1))
 
 
 #: the entries of the blocks of :func:`_hess_blocks` in the row or column of theta (index 3 of the globals)
@@ -861,6 +926,9 @@ _THETA_COLS = ((slice(3, 16, 4), slice(12, 16)), (3,), (3,), ()) * 2
 
 _TWO_EYE3 = 2 * np.eye(3)
 
+#: from this many problems on, _fixed_solve forms its per-contact blocks column by column (fewer, faster passes over
+#: the data; below, fewer numpy calls): the same values either way
+WIDE_BATCH = 8
 #: phase 1 ends a problem whose barrier bound brackets w* = 0 below this weight by relaxing it (see solve_v)
 TAU_STALL = 1e-10
 #: the prune of solve_v also bounds the least final value by the attained t of an unfinished phase-2 problem plus
@@ -875,6 +943,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
     F = _Fixed(D, phi)
     nu = D.nu
     n_, o_, t_ = D.n.T, D.o.T, D.t.T
+    nT, oT, tT = (np.ascontiguousarray(w_) for w_ in (n_, o_, t_))  # their rows (m,) per coordinate
     mu = D.mu[None]
     spin = D.spin_lin[None] if D.spin_lin.any() else None
     e = np.zeros((N, 3))
@@ -950,12 +1019,20 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         # gradient of -log s in the local variables (e, theta, x1, x2): -U, U = grad(s) / s
         U = np.empty((N, m, 6))
         a2 = 2 * a
-        # the three epsilon columns at once (the same elementwise operations as one column at a time)
-        U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
-        U[..., 3] = -2 * a * F.gamma[:, None]
-        U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
-        U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
-        U *= inv[..., None]
+        if N >= WIDE_BATCH:
+            # column by column on (N, m) arrays (a trailing broadcast over 3 or 6 columns is several times slower
+            # per element), each the same elementwise operations: grad(s) then times 1 / s
+            for j in range(3):
+                U[..., j] = (a2 * nT[j] - mu2 * (y0 * oT[j] + y1 * tT[j])) * inv
+            U[..., 3] = -2 * a * F.gamma[:, None] * inv
+            U[..., 4] = 2 * (a * F.ax1 - y1 * F.k) * inv
+            U[..., 5] = 2 * (a * F.ax2 + y0 * F.k) * inv
+        else:  # fewer numpy calls
+            U[..., 0:3] = a2[..., None] * D.n - mu2[..., None] * (y0[..., None] * D.o + y1[..., None] * D.t)
+            U[..., 3] = -2 * a * F.gamma[:, None]
+            U[..., 4] = 2 * (a * F.ax1 - y1 * F.k)
+            U[..., 5] = 2 * (a * F.ax2 + y0 * F.k)
+            U *= inv[..., None]
         gl = -U
         if spin is not None:
             lm = np.where(spin, a - F.lin, 1.0)
@@ -996,7 +1073,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         Hg0[..., 3] += gbt * gbx0
         Hg1[..., 3] += gbt * gbx1
         # global part: objective and the epsilon ball; Schur complement of the x blocks
-        gg = gl[..., :4].sum(1)
+        gg = _contact_sum(gl[..., :4]) if N >= WIDE_BATCH else gl[..., :4].sum(1)
         gg[:, 3] += F.sigma / tau
         se = E_BALL**2 - (e * e).sum(-1)
         gg[:, 0:3] += 2 * e / se[:, None]
@@ -1007,7 +1084,8 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         HI1 = Hg0 * i01[..., None] + Hg1 * i11[..., None]
         S -= np.swapaxes(HI0, 1, 2) @ Hg0 + np.swapaxes(HI1, 1, 2) @ Hg1
         gx0, gx1 = gl[..., 4], gl[..., 5]
-        rhs = -(gg - (HI0 * gx0[..., None] + HI1 * gx1[..., None]).sum(1))
+        hg = HI0 * gx0[..., None] + HI1 * gx1[..., None]
+        rhs = -(gg - (_contact_sum(hg) if N >= WIDE_BATCH else hg.sum(1)))
         try:
             dg = np.linalg.solve(S, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:  # a singular Schur complement (degenerate problem): least squares
@@ -1065,7 +1143,7 @@ def _fixed_solve(D, phi, cap, tau_min, tau_factor, center_tol, final_tol, max_it
         if spin is not None:
             f0 -= np.where(spin, np.log(a - F.lin) + np.log(a + F.lin), 0.0).sum(-1)
         f0 = np.where((f0 < np.inf) & (a > 0).all(-1) & (targ > 0), f0 + F.sigma * th / tau, np.inf)
-        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5)
+        alpha = _backtrack_trials(barrier, np.maximum(dec, 0.0), active, f0=f0, subset=0.5, first=8, chunk=8)
         alpha[done] = 0.0
         e = e + alpha[:, None] * de
         th = th + alpha * dth
@@ -1192,7 +1270,7 @@ def solve_v(D: StructuralData, phi: np.ndarray, cap: float, *, tau_min: float = 
     left uncentred later), the batch is solved again with the finished values only, so that every cut has
     ``ub`` at least the least final value, as :func:`search` needs."""
     phi = np.asarray(phi, dtype=float)
-    phi = phi / np.linalg.norm(phi, axis=1, keepdims=True)
+    phi = phi / np.sqrt((phi * phi).sum(1))[:, None]  # = np.linalg.norm(phi, axis=1, keepdims=True), without its overhead
     # a finished problem stays in the batch at its point, which may lie on a cone's or the ball's
     # boundary: its Newton terms divide by 0, and its step is discarded (``dg[done] = 0``)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -1269,9 +1347,10 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
         done |= drop
         more = cen & ~done
         if more.any():
+            bt.next_parts = None  # the point and the chart move
             # re-centre the chart: phi = phi0 + B w normalised, scale e accordingly
             phi = bt._phi(g)[more]
-            nrm = np.linalg.norm(phi, axis=1)
+            nrm = np.sqrt((phi * phi).sum(1))  # = np.linalg.norm(phi, axis=1)
             bt.phi0[more] = phi / nrm[:, None]
             bt.B[more] = tangent_basis(bt.phi0[more])
             g[more, 0:3] /= nrm[:, None]
@@ -1283,7 +1362,7 @@ def refine(D: StructuralData, sol: VSolution, idx: np.ndarray, *, tau_min: float
             tau[more] = new
             stage_its[more] = 0
     phi = bt._phi(g)
-    nrm = np.linalg.norm(phi, axis=1)
+    nrm = np.sqrt((phi * phi).sum(1))  # = np.linalg.norm(phi, axis=1)
     # unit phi: e and the cone arguments scale by 1 / |phi|, and so does the relaxation
     warm = (g[:, 0:3] / nrm[:, None], g[:, 5].copy(), x, tau, bt.shift / nrm)
     return phi / nrm[:, None], finished & ~forced, g[:, 5].copy(), warm, it
@@ -1676,6 +1755,21 @@ def _screened_chords(D: StructuralData, b: float, best: float | None):
     the swing ``asin(2 b / nd)`` of an axis through both discs of radius ``b``.  Left out: coincident nominal
     points, and, when ``best`` is given and ``2 b < nd``, the pairs whose whole swing cap the closed-form
     bound :func:`graspkit._rho_s_bound.cap_screen` puts above ``best``."""
+    hit = _CHORDS[0]
+    if hit is not None and hit[0] is D and hit[1] == b and hit[2] == best:  # step 6 (a) then (c), best unchanged
+        yield from hit[3]
+        return
+    out = list(_chords(D, b, best))
+    _CHORDS[0] = (D, b, best, out)
+    yield from out
+
+
+#: the last result of _screened_chords (its data, b, best and chords: step 6 (c) asks again with the same best)
+_CHORDS: list = [None]
+
+
+def _chords(D: StructuralData, b: float, best: float | None):
+    """The chords of :func:`_screened_chords`, computed."""
     from . import _rho_s_bound as bd
 
     H = np.flatnonzero(_hard(D))
