@@ -115,9 +115,15 @@ def face_data(r0, n, o, t, code, mu, ms) -> FaceData:
                     np.flatnonzero(code != 0))
 
 
-def coefficients(D: FaceData, U: np.ndarray) -> np.ndarray:
-    """The coefficients (a0, a1, a2, b1, b2, s) of motions ``U`` (N, 6): shape (6, N, m)."""
-    C = U @ D.flat
+def coefficients(D: FaceData, U: np.ndarray, split: int | None = None) -> np.ndarray:
+    """The coefficients (a0, a1, a2, b1, b2, s) of motions ``U`` (N, 6): shape (6, N, m).  With
+    ``split``, the rows before it and those from it in two matrix products: each group's coefficients
+    are then those of a call on it alone, bit for bit (a matrix product rounds a row differently in
+    batches of other sizes, and the SQP's path is sensitive to rounding: see :func:`sqp`)."""
+    if split is not None and 0 < split < len(U):
+        C = np.concatenate([U[:split] @ D.flat, U[split:] @ D.flat])
+    else:
+        C = U @ D.flat
     return C.reshape(len(U), 6, D.m).transpose(1, 0, 2)
 
 
@@ -147,10 +153,13 @@ def _grid(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return g
 
 
-def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int, tol: float = 1e-14):
+def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int, tol: float = 1e-14,
+                   split: int | None = None):
     """Local maxima of zeta on the circle ||x|| = rho for the contacts with friction: the one near the
     best of ``grid`` equally spaced angles (safeguarded Newton), and the kinks of ``F`` (the circle point
-    nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 4)."""
+    nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 4).
+    The Newton iteration stops when its largest step is below ``tol``; with ``split``, for the rows
+    before it and those from it apart (each group's angles those of a call on it alone)."""
     f = D.friction
     a0, a1, a2, b1, b2, s = C[:, :, f]
     al = D.alpha[f]
@@ -165,6 +174,10 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
     t0 = th[np.argmax(V, axis=-1)]
     h = 2.0 * np.pi / grid
     lo, hi, t = t0 - h, t0 + h, t0
+    N = t.shape[0]
+    cut = split if split is not None and 0 < split < N else N
+    groups = [slice(0, cut)] + ([slice(cut, N)] if cut < N else [])
+    act = np.ones(N, dtype=bool)  # the rows of the groups still iterating
     for _ in range(iters):
         c, sn = np.cos(t), np.sin(t)
         P = P0 + Pc * c + Ps * sn
@@ -183,9 +196,18 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
         neg = d2 < 0
         newton = t - d1 / np.where(neg, d2, -1.0)
         tn = np.where(neg & (newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
-        step = np.abs(tn - t).max()
-        t = tn
-        if step <= tol:
+        if len(groups) == 1:
+            step = np.abs(tn - t).max()
+            t = tn
+            if step <= tol:
+                break
+            continue
+        steps = np.abs(tn - t)
+        t = np.where(act[:, None], tn, t)  # (a stopped group's brackets move on, unused)
+        for g in groups:
+            if act[g].any() and steps[g].max() <= tol:
+                act[g] = False
+        if not act.any():
             break
     # kinks: the apex x = J b / s of a hard contact projected on the circle; SFCl where
     # alpha P(theta) = gamma, P = P0 + R cos(theta - psi)
@@ -205,10 +227,10 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
     return out
 
 
-def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16):
+def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16, split: int | None = None):
     """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x) for motions ``U`` (N, 6): the values
     (N, m) and the maximisers x (N, m, 2) (in-face offsets along the nominal (o_i, t_i))."""
-    C = coefficients(D, U)
+    C = coefficients(D, U, split)
     N, m = C.shape[1:]
     if rho == 0.0:
         z = np.zeros((N, m))
@@ -230,7 +252,7 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     code, al, se, sl = D.code[f], D.alpha[f], D.spin_e[f], D.spin_l[f]
     beta, gam = (se * s) ** 2, (sl * s) ** 2
 
-    tc = _circle_search(D, C, rho, grid, iters)  # the circle's local maximum and kinks (N, mf, 4)
+    tc = _circle_search(D, C, rho, grid, iters, split=split)  # the circle's local maximum and kinks (N, mf, 4)
     # the unconstrained maximiser: y = b + s J x maximises L.y - F(|y|), L = J a / s
     ok = np.abs(s) > 1e-300
     ss = np.where(ok, s, 1.0)
@@ -279,7 +301,8 @@ def margin_upper_bounds(D: FaceData, U: np.ndarray, rho: float) -> np.ndarray:
 # ----------------------------------------------------------------------------- derivatives
 
 
-def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, kink_rtol: float = 1e-7):
+def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, kink_rtol: float = 1e-7,
+                       split: int | None = None):
     r"""Gradients (N, m, 6) and Hessians (N, m, 6, 6) of :math:`g_i` at unit motions ``U`` (N, 6) whose
     maximisers are ``X`` (N, m, 2), and a flag (N, m) that :math:`g_i` is twice differentiable there.
 
@@ -294,7 +317,7 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     rounding); the closed forms at an apex or kink are computed only where one occurs.
     """
     R0, R1, R2, R3, R4, R5 = D.rows  # each (m, 6)
-    a0, a1, a2, b1, b2, s = coefficients(D, U)  # each (N, m)
+    a0, a1, a2, b1, b2, s = coefficients(D, U, split)  # each (N, m)
     x1, x2 = X[..., 0], X[..., 1]
     e1, e2 = b1 - s * x2, b2 + s * x1
     q2 = e1 * e1 + e2 * e2
@@ -426,6 +449,7 @@ class SQPResult:
     iterations: np.ndarray
     abandoned: np.ndarray  # stopped far below a converged start with almost no predicted gain
     stalled: np.ndarray  # abandoned at its rate of progress though its predicted gain could catch up
+    merged: np.ndarray | None = None  # a spare start stopped in another start's basin (``spare_from``)
 
 
 def _tangent_bases(U: np.ndarray) -> np.ndarray:
@@ -441,7 +465,19 @@ def _tangent_bases(U: np.ndarray) -> np.ndarray:
     return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
 
 
-def _support_kkt(ng: np.ndarray, Kb: np.ndarray, W: np.ndarray):
+def _solve(M: np.ndarray, R: np.ndarray, split: int | None = None) -> np.ndarray:
+    """The solutions of the systems ``M`` (N, n, n) for ``R`` (N, n, r), by least squares (pinv) if one
+    is singular; with ``split``, the rows before it and those from it apart when one is (each group's
+    solutions those of a call on it alone)."""
+    try:
+        return np.linalg.solve(M, R)
+    except np.linalg.LinAlgError:
+        if split is None or not 0 < split < len(M):
+            return np.linalg.pinv(M) @ R
+        return np.concatenate([_solve(M[:split], R[:split]), _solve(M[split:], R[split:])])
+
+
+def _support_kkt(ng: np.ndarray, Kb: np.ndarray, W: np.ndarray, split: int | None = None):
     """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean), given
     ``ng`` = -g (N, k): lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1)
     is the bordered matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and
@@ -454,14 +490,11 @@ def _support_kkt(ng: np.ndarray, Kb: np.ndarray, W: np.ndarray):
     M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - Wk  # the identity off the support
     rhs = np.ones((N, k + 1, 1))
     np.multiply(ng, Wk, out=rhs[:, :k, 0])
-    try:
-        sol = np.linalg.solve(M, rhs)[..., 0]
-    except np.linalg.LinAlgError:  # a singular support: least squares
-        sol = (np.linalg.pinv(M) @ rhs)[..., 0]
+    sol = _solve(M, rhs, split)[..., 0]  # a singular support: least squares
     return sol[:, :k], sol[:, k]
 
 
-def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1e-12):
+def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1e-12, split: int | None = None):
     r"""min over the simplex of :math:`g^T\lambda + \frac12\lambda^T K\lambda` for each row (``g``
     (N, k), ``K`` (N, k, k) PSD) by a primal active-set method, all rows at once, from the supports
     ``guess`` (N, k) (boolean; from the best vertex where its solution is not feasible).  Returns
@@ -484,7 +517,7 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     # a feasible start: drop the most negative multiplier of the guess until its solution is
     # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
     for _ in range(k):
-        cand, tau = _support_kkt(ng, Kb, W)
+        cand, tau = _support_kkt(ng, Kb, W, split)
         bad = np.where(W, cand, np.inf)
         jn = np.argmin(bad, axis=1)
         neg = bad[rows, jn] < -tol
@@ -494,13 +527,13 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
         empty = ~W.any(axis=1)
         W[rows[empty], vmin[empty]] = True
     else:
-        cand, tau = _support_kkt(ng, Kb, W)
+        cand, tau = _support_kkt(ng, Kb, W, split)
     lam = np.where(W, np.maximum(cand, 0.0), 0.0)
     live = np.ones(N, dtype=bool)  # not done
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):
         if step:
-            cand, tau = _support_kkt(ng, Kb, W)
+            cand, tau = _support_kkt(ng, Kb, W, split)
         okW = (~W | (cand >= -tol)).all(axis=1) & live
         lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
         mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
@@ -551,7 +584,8 @@ def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray,
 
 
 def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int = 60, max_active: int = 8,
-        tol: float = 1e-15, grid: int = 48, hopeless: float = 2.0, meet: float = 1e-4) -> SQPResult:
+        tol: float = 1e-15, grid: int = 48, hopeless: float = 2.0, meet: float = 1e-4, spare_from: int | None = None,
+        merge: float = 0.1) -> SQPResult:
     r"""Local maxima of :math:`\min_i g_i(u)` on the unit sphere from the rows of ``U0`` (N, 6), all
     starts iterated together (see the module docstring).
 
@@ -562,11 +596,21 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     at a non-smooth point) it is flagged ``stalled`` too, a start for a solver that handles the kink
     (graspkit.robustness._planar_polish: the joint solver).  A start that met
     another one, or came within ``meet`` of a converged end point (it is converging to it), is
-    stopped as abandoned too."""
+    stopped as abandoned too.
+
+    ``spare_from``: the starts from this index on are spares, iterated side by side with the others
+    (in the same calls) but unseen by them: the others' tests compare them only with each other, so
+    their paths are those without the spares (to rounding: a batch of another size rounds otherwise).
+    A spare is abandoned against every converged start, and stopped (``merged``) once within
+    ``merge`` of another start's point at least as high (ties: the first) or within ``meet`` of a
+    converged end point: it is in a basin searched already; once the others are done, it stops
+    unless it is above all of them (so that the spares cost little more than their share of the
+    others' iterations)."""
     U = np.asarray(U0, dtype=float)
     U = U / np.linalg.norm(U, axis=1, keepdims=True)
     N, m = len(U), D.m
-    G, X = margins(D, U, rho, grid)
+    first = N if spare_from is None else min(int(spare_from), N)  # the spares: from here on
+    G, X = margins(D, U, rho, grid, split=first)
     val = G.min(axis=1)
     k = min(m, max_active)
     lam = np.zeros((N, m))
@@ -579,16 +623,23 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     iters = np.zeros(N, dtype=int)
     eye5 = np.eye(5)
     fails = np.zeros(N, dtype=int)
+    spare = np.arange(N) >= first
+    merged = np.zeros(N, dtype=bool)
     hist = np.empty((N, max_iter + 1))  # the value after each iteration
     hist[:, 0] = val
     for it in range(max_iter):
+        if first < N and not live[:first].any():
+            # the others done: a spare goes on only while above all of them (it runs in their calls)
+            trail = live & spare & (val <= np.max(val[:first]))
+            live[trail] = False
+            gave_up[trail] = True
         idx = np.flatnonzero(live)
         if len(idx) == 0:
             break
         n = len(idx)
         rows = np.arange(n)[:, None]
         u, g, v0 = U[idx], G[idx], val[idx]
-        grad, hess, smooth = margin_derivatives(D, u, X[idx], rho)
+        grad, hess, smooth = margin_derivatives(D, u, X[idx], rho, split=int(np.sum(idx < first)))
         Q = _tangent_bases(u)
         sel = np.argsort(g, axis=1)[:, :k]
         gs, ls, sm = g[rows, sel], lam[idx][rows, sel], smooth[rows, sel]
@@ -605,12 +656,10 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         # the subproblem with the Lagrangian Hessian at the current multipliers ls (those of the
         # last accepted step's subproblem, or of a failed one: see the update below)
         B = _model_hessian(Wi, p, ls * sm, ls > 1e-9, scale)
-        try:
-            BinvP = np.linalg.solve(B, np.swapaxes(p, 1, 2))  # (n, 5, k)
-        except np.linalg.LinAlgError:  # a shift lost to rounding (a huge Hessian): least squares
-            BinvP = np.linalg.pinv(B) @ np.swapaxes(p, 1, 2)
+        # (a shift lost to rounding, a huge Hessian: least squares)
+        BinvP = _solve(B, np.swapaxes(p, 1, 2), int(np.sum(idx < first)))  # (n, 5, k)
         Kq = p @ BinvP
-        lq, tau = _simplex_qp(gs, 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls > 1e-9)
+        lq, tau = _simplex_qp(gs, 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls > 1e-9, split=int(np.sum(idx < first)))
         d = np.einsum("nak,nk->na", BinvP, lq)
         pred = tau - 0.5 * np.einsum("na,nab,nb->n", d, B, d) - v0
         if bad.any():
@@ -638,7 +687,9 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             rate = (v0 - hist[idx, max(it - 3, 0)]) / max(min(it, 3), 1) if it >= 3 else np.full(len(idx), np.inf)
             by_model = hopeless * max_iter * np.maximum(pred, 0.0)
             reach = np.minimum(by_model, hopeless * left * np.maximum(rate, 0.0))
-            behind = np.max(val[conv]) - v0
+            # (the others against the others' converged starts alone, the spares against all)
+            cp = conv & ~spare
+            behind = np.where(spare[idx], np.max(val[conv]), np.max(val[cp], initial=-np.inf)) - v0
             far = ~stop & (behind > reach)
             # dropped by its rate of progress alone, while its model predicts enough gain to catch up:
             # the model is wrong there (a non-smooth point), which says nothing of the basin
@@ -658,7 +709,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         pr = np.min(gs[go] + np.einsum("nka,na->nk", p[go], ds), axis=1) - 0.5 * np.einsum("na,nab,nb->n", ds, B[go], ds) - v0[go]
         un = u[go] + np.einsum("nab,nb->na", Q[go], ds)
         un /= np.linalg.norm(un, axis=1, keepdims=True)
-        Gn, Xn = margins(D, un, rho, grid)
+        Gn, Xn = margins(D, un, rho, grid, split=int(np.sum(gi < first)))
         vn = Gn.min(axis=1)
         gain = vn - v0[go]
         take = gain > 0.0
@@ -683,15 +734,26 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         live[gi[rd < 1e-16]] = False
         hist[:, it + 1] = val
         # starts that met (each other, or a converged end point): keep the first
-        li = np.flatnonzero(live)
+        li = np.flatnonzero(live & ~spare)
         if len(li) > 1:
             dd = np.linalg.norm(U[li][:, None] - U[li][None], axis=2)
             dup = np.triu(dd < 1e-9, 1).any(axis=0)
             live[li[dup]] = False
             gave_up[li[dup]] = True
-        li = np.flatnonzero(live)
-        if len(li) and conv.any():
-            near = np.any(np.linalg.norm(U[li][:, None] - U[conv][None], axis=2) < meet, axis=1)
+        li = np.flatnonzero(live & ~spare)
+        if len(li) and (conv & ~spare).any():
+            near = np.any(np.linalg.norm(U[li][:, None] - U[conv & ~spare][None], axis=2) < meet, axis=1)
             live[li[near]] = False
             gave_up[li[near]] = True
-    return SQPResult(U, val, G, X, conv, iters, gave_up, stalled)
+        si = np.flatnonzero(live & spare)
+        if len(si):  # a spare within merge of another start's point at least as high: a basin searched already
+            d = np.linalg.norm(U[si][:, None] - U[None], axis=2)
+            higher = (val[None, :] > val[si][:, None]) | ((val[None, :] == val[si][:, None]) &
+                                                          (np.arange(N)[None, :] < si[:, None]))
+            close = ((d < merge) & higher).any(axis=1)
+            if conv.any():
+                close |= np.any(np.linalg.norm(U[si][:, None] - U[conv][None], axis=2) < meet, axis=1)
+            merged[si[close]] = True
+            live[si[close]] = False
+            gave_up[si[close]] = True
+    return SQPResult(U, val, G, X, conv, iters, gave_up, stalled, merged)

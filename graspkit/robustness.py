@@ -925,9 +925,38 @@ def _distinct_best(U: np.ndarray, h: np.ndarray, idx: np.ndarray, n: int) -> lis
     return chosen
 
 
-def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
+def _basin_heads(U: np.ndarray, h: np.ndarray, pool: np.ndarray, radius: float) -> list[int]:
+    """The rows ``pool`` of ``U`` (unit motions) with no row of higher ``h`` in ``pool`` (ties: lower
+    index first) within ``radius`` rad, in decreasing ``h``: nearest-better clustering of the sample,
+    each such row the best sampled point of its own basin at the sample's resolution."""
+    order = pool[np.lexsort((pool, -h[pool]))]
+    C = U[order] @ U[order].T
+    C[np.triu_indices(len(order))] = -np.inf  # only the better rows (before in the order)
+    return [int(k) for k in order[C.max(axis=1, initial=-np.inf) < math.cos(radius)]]
+
+
+#: Planar faces: spare SQP starts besides the ``n_polish`` best distinct candidates (see _screen): the
+#: best sampled points of other basins of the sample (nearest-better clustering, _basin_heads at
+#: _BASIN_RADIUS) among the candidates at least as high as the (n_polish + _SCREEN_DEEP)-th distinct one,
+#: iterated beside the polished starts without changing their paths (graspkit._alg1_planar.sqp,
+#: ``spare_from``).  Seeded grasp 157 at rho 2.5: the six starts all end at one local maximum 1.6198001,
+#: the better basin's head (1.6710587, the stronger search's value) is the 3rd spare (the 13th distinct
+#: candidate); grasp 215 at 1.5: -0.3704337 from the 1st spare instead of -0.3791587 (n_polish = 8 found
+#: it too, at +9-12% CPU).  On the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge
+#: no value changed otherwise (bench/check_alg1_global.py).
+_SPARE_STARTS = 3
+_SCREEN_DEEP = 18
+#: ... the radius of the basins: 2.3 x the mean distance of a sample point to its nearest neighbour
+#: (0.30 rad for the 1,700 points on the 5-sphere).  Grasp 157 at 2.5: at 0.5 the first three heads
+#: besides the six starts are points of their basin again, at 0.9 the only heads are two of the starts.
+_BASIN_RADIUS = 0.7
+
+
+def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64, spares: int = 0):
     r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
-    :math:`h = \min_i g_i` of a screening inner maximisation.
+    :math:`h = \min_i g_i` of a screening inner maximisation; with ``spares`` (planar faces), also the
+    first ``spares`` heads of the sample's basins (:func:`_basin_heads`) that are not among them,
+    as a pair of lists (starts, spares).
 
     Curved regions: ``h`` on the patches' grids (:func:`_screen_curved`: one contact only where it can
     matter, the same choice).  Planar faces: a coarser circle
@@ -940,6 +969,7 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     if P.curved and rho > 0.0:
         return _screen_curved(P, U, rho, n_polish, chunk)
     D = _face_data(P)
+    deep = n_polish + (_SCREEN_DEEP if spares else 0)
     ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
     by_bound = np.argsort(-ub, kind="stable")
     h = np.full(len(U), -np.inf)
@@ -949,10 +979,16 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
         G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
         h[take] = G.min(axis=1)
         done += len(take)
-        chosen = _distinct_best(U, h, by_bound[:done], n_polish)
-        if done == len(U) or (len(chosen) == n_polish and h[chosen[-1]] > ub[by_bound[done]]):
-            return chosen
+        chosen = _distinct_best(U, h, by_bound[:done], deep)
+        if done == len(U) or (len(chosen) == deep and h[chosen[-1]] > ub[by_bound[done]]):
+            break
         chunk *= 2
+    if not spares:
+        return chosen
+    # every candidate at least as high as the deepest choice is screened: their basin heads exactly
+    pool = by_bound[:done][h[by_bound[:done]] >= h[chosen[-1]]]
+    heads = [k for k in _basin_heads(U, h, pool, _BASIN_RADIUS) if k not in chosen[:n_polish]]
+    return chosen[:n_polish], heads[:spares]
 
 
 def _screen_curved(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
@@ -1072,7 +1108,7 @@ _SQP_MEET = 0.1
 
 
 def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True, floor: float = -math.inf,
-                   sqp_iter: int = 60):
+                   sqp_iter: int = 60, spares: int = 0):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
@@ -1083,14 +1119,19 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     left relative to its best converged value: measured against the floor too, it dropped the start
     that shows seeded grasp 59's 300-sample search too high (tests/test_rho_s_planar_check.py), a
     start below the floor by 3e-5 whose predicted gain was smaller.  ``sqp_iter``: the SQP's
-    iteration limit (a start still not converged there goes on in the joint solver).  Returns (best,
-    converged ends, starts left for the alternating ascent, method)."""
-    sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET, max_iter=sqp_iter)
+    iteration limit (a start still not converged there goes on in the joint solver).  The last
+    ``spares`` starts are spares (``_SPARE_STARTS``), iterated beside the others, whose paths they
+    leave as they were; a spare counts where it ends above every start (the joint solver too from
+    there when it did not converge).  Returns (best, converged ends, starts left for the alternating
+    ascent, method)."""
+    n = len(starts) - spares
+    sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET, max_iter=sqp_iter, spare_from=n,
+                    merge=_SQP_MEET)
     method = "sample+sqp"
     best = None
     ends: list[np.ndarray] = []
     loose: list[tuple[np.ndarray, np.ndarray]] = []  # (motion, offsets) of the non-converged starts
-    for k in range(len(sq.value)):
+    for k in range(n):
         cand = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
         if sq.converged[k]:
             ends.append(sq.u[k])
@@ -1106,10 +1147,17 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     if _PLANAR_NONSMOOTH == "ascent":  # the former polish
         return best, ends, [u for u, _ in loose], method + ("+alternating-ascent" if loose else "")
     if band and _JOINT_BAND >= 0.0 and best is not None:
-        for k in np.flatnonzero(sq.abandoned):
+        for k in np.flatnonzero(sq.abandoned[:n]):
             if (sq.stalled[k] or float(sq.value[k]) >= best[1] - _JOINT_BAND * P.scale) and \
                     all(float(np.linalg.norm(sq.u[k] - e)) > _JOINT_BAND_NEAR for e in ends):
                 loose.append((sq.u[k], sq.x[k]))
+    for k in range(n, len(starts)):  # the spares: only where they end above every other start
+        if sq.converged[k]:
+            ends.append(sq.u[k])
+        if best is not None and float(sq.value[k]) > best[1] and (sq.converged[k] or not sq.abandoned[k]):
+            if not sq.converged[k]:
+                loose += [(sq.u[k], sq.x[k]), (starts[k], None)]
+            best = (sq.u[k], float(sq.value[k]), sq.g[k], sq.x[k])
     if not loose:
         return best, ends, [], method
     try:
@@ -1124,10 +1172,11 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf,
-          sqp_iter: int = 60) -> RobustnessResult:
+          sqp_iter: int = 60, n_spares: int | None = None) -> RobustnessResult:
     """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
     joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
-    solves stop below it too; ``sqp_iter``: the SQP's iteration limit (:func:`_planar_polish`)."""
+    solves stop below it too; ``sqp_iter``: the SQP's iteration limit; ``n_spares``: spare SQP starts
+    from the sample's basins (``_SPARE_STARTS`` when None; :func:`_screen`, :func:`_planar_polish`)."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1154,7 +1203,12 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
     pool += [P.seeds["nominal"], extra]
     U = np.vstack(pool)
-    chosen = _screen(P, U, rho, n_polish)
+    spares: list[int] = []
+    n_spares = _SPARE_STARTS if n_spares is None else n_spares
+    if rho > 0.0 and not P.curved and n_spares > 0:
+        chosen, spares = _screen(P, U, rho, n_polish, spares=n_spares)
+    else:
+        chosen = _screen(P, U, rho, n_polish)
     best = None
     ends: list[np.ndarray] = []
     starts = [U[k] for k in chosen]
@@ -1162,7 +1216,8 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        best, ends, starts, method = _planar_polish(P, rho, np.array(starts), joint_band, floor, sqp_iter)
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts + [U[k] for k in spares]), joint_band,
+                                                    floor, sqp_iter, len(spares))
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:
@@ -1255,7 +1310,9 @@ def zeta_star(
     n_polish : int, optional
         Best distinct candidates polished locally (planar faces: the SQP, then the joint solver where it
         does not converge; curved regions: the alternating ascent).  Default ``_N_POLISH_PLANAR`` = 6
-        on planar faces, ``_N_POLISH_CURVED`` = 4 with a curved region (see their comments).
+        on planar faces, ``_N_POLISH_CURVED`` = 4 with a curved region (see their comments).  On planar
+        faces ``_SPARE_STARTS`` = 3 more starts, the best sampled points of other basins of the sample,
+        run beside them and count where they end above all of them.
     max_iter : int, default 200
         Iterations of each ascent.
     marginal_tol : float, default 1e-9
@@ -1526,7 +1583,9 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
         # most, and on the wedge they cost the check 40 %: 82 -> 116 ms of one-thread CPU for rho^s)
         # and its joint solves stop once they cannot reach the zero test (the check's verdict; the value it
         # reports, an attained one, may then be lower than a full Algorithm 1's)
-        return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale, sqp_iter=_PLANAR_CHECK_SQP_ITER)
+        # and no spare starts (on the wedge they would cost the check ~15 %; its verdicts were validated without)
+        return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale, sqp_iter=_PLANAR_CHECK_SQP_ITER,
+                     n_spares=0)
     finally:
         # the given seeds are this check's own: P.seeds and the cache's entry as they were
         entry = _SEED_CACHE.get(key)
