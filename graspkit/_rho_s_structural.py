@@ -826,7 +826,7 @@ class _Fixed:
     the variables).  Local variables of contact i: ``(e0, e1, e2, theta, x_i1, x_i2)``."""
 
     def __init__(self, D: StructuralData, phi: np.ndarray):
-        N, m = len(phi), D.m
+        N = len(phi)
         pn, po, pt = phi @ D.n.T, phi @ D.o.T, phi @ D.t.T
         mu = D.mu[None]
         # the components (N, m) of phi x R0 (as _cross forms them) and their dot products with n, o, t summed in
