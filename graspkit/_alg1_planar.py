@@ -449,7 +449,6 @@ class SQPResult:
     iterations: np.ndarray
     abandoned: np.ndarray  # stopped far below a converged start with almost no predicted gain
     stalled: np.ndarray  # abandoned at its rate of progress though its predicted gain could catch up
-    merged: np.ndarray | None = None  # a spare start stopped in another start's basin (``spare_from``)
 
 
 def _tangent_bases(U: np.ndarray) -> np.ndarray:
@@ -601,11 +600,10 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     ``spare_from``: the starts from this index on are spares, iterated side by side with the others
     (in the same calls) but unseen by them: the others' tests compare them only with each other, so
     their paths are those without the spares (to rounding: a batch of another size rounds otherwise).
-    A spare is abandoned against every converged start, and stopped (``merged``) once within
-    ``merge`` of another start's point at least as high (ties: the first) or within ``meet`` of a
-    converged end point: it is in a basin searched already; once the others are done, it stops
-    unless it is above all of them (so that the spares cost little more than their share of the
-    others' iterations)."""
+    A spare is abandoned against every converged start, and abandoned too once within ``merge`` of
+    another start's point at least as high (ties: the first) or within ``meet`` of a converged end
+    point: it is in a basin searched already; once the others are done, it stops unless it is above
+    all of them (so that the spares cost little more than their share of the others' iterations)."""
     U = np.asarray(U0, dtype=float)
     U = U / np.linalg.norm(U, axis=1, keepdims=True)
     N, m = len(U), D.m
@@ -624,7 +622,6 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     eye5 = np.eye(5)
     fails = np.zeros(N, dtype=int)
     spare = np.arange(N) >= first
-    merged = np.zeros(N, dtype=bool)
     hist = np.empty((N, max_iter + 1))  # the value after each iteration
     hist[:, 0] = val
     for it in range(max_iter):
@@ -639,7 +636,8 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         n = len(idx)
         rows = np.arange(n)[:, None]
         u, g, v0 = U[idx], G[idx], val[idx]
-        grad, hess, smooth = margin_derivatives(D, u, X[idx], rho, split=int(np.sum(idx < first)))
+        ns = int(np.sum(idx < first))  # the non-spare rows of this iteration (they come first)
+        grad, hess, smooth = margin_derivatives(D, u, X[idx], rho, split=ns)
         Q = _tangent_bases(u)
         sel = np.argsort(g, axis=1)[:, :k]
         gs, ls, sm = g[rows, sel], lam[idx][rows, sel], smooth[rows, sel]
@@ -657,9 +655,9 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         # last accepted step's subproblem, or of a failed one: see the update below)
         B = _model_hessian(Wi, p, ls * sm, ls > 1e-9, scale)
         # (a shift lost to rounding, a huge Hessian: least squares)
-        BinvP = _solve(B, np.swapaxes(p, 1, 2), int(np.sum(idx < first)))  # (n, 5, k)
+        BinvP = _solve(B, np.swapaxes(p, 1, 2), ns)  # (n, 5, k)
         Kq = p @ BinvP
-        lq, tau = _simplex_qp(gs, 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls > 1e-9, split=int(np.sum(idx < first)))
+        lq, tau = _simplex_qp(gs, 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls > 1e-9, split=ns)
         d = np.einsum("nak,nk->na", BinvP, lq)
         pred = tau - 0.5 * np.einsum("na,nab,nb->n", d, B, d) - v0
         if bad.any():
@@ -753,7 +751,6 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             close = ((d < merge) & higher).any(axis=1)
             if conv.any():
                 close |= np.any(np.linalg.norm(U[si][:, None] - U[conv][None], axis=2) < meet, axis=1)
-            merged[si[close]] = True
             live[si[close]] = False
             gave_up[si[close]] = True
-    return SQPResult(U, val, G, X, conv, iters, gave_up, stalled, merged)
+    return SQPResult(U, val, G, X, conv, iters, gave_up, stalled)
