@@ -1219,6 +1219,8 @@ def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e
         """Gradient (L, n) and Hessian (L, n, n) of the barrier objective at the point of parts a, y, s."""
         By = np.matmul(Bt, y[..., None])[..., 0]
         grad_s = np.where(soc3, 2 * a[:, :, None] * g - 2 * By, g)
+        # a problem left out of the domain (stage: not live) gets finite, unused values; s itself elsewhere
+        s = np.where(s > 0, s, 1.0)
         dphi = grad_s / s[:, :, None]
         grad = tau[:, None] * dphi.sum(axis=1)
         grad[:, w] += 1.0
@@ -1240,7 +1242,10 @@ def maximize_on_sphere_many(terms_list, U0: np.ndarray, *, tau0=1e-2, tau_min=1e
         # the objective at (u, t) and its parts (then carried over from the accepted trial)
         f0, A0, Y0, S0 = objective(U[:, None], T[:, None], tau)
         f0, A0, Y0, S0 = f0[:, 0], A0[:, 0], Y0[:, 0], S0[:, 0]
-        live = live.copy()
+        # a point accepted within rounding of the boundary may leave the domain when its parts are
+        # recomputed here in another product's shape (one point, not a batch of trial steps: seeded
+        # random grasp 39 of tests/test_rho_s_curved.py at rho = 3 met s = 0 at tau = 3e-13): it stays
+        live = live & np.isfinite(f0)
         for _ in range(max_iter):
             if not live.any():
                 break

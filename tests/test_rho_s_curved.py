@@ -307,3 +307,17 @@ def test_check_by_algorithm1_finds_the_missed_basin(pipe):
     d0 = rho_s(grasp, kappa, regions=regs, upper=10.0, check=False)
     assert d0.evaluations == 1 and d0.rho_s > d.rho_s + 0.1
     assert zeta_star(grasp, 0.999 * d.rho_s, kappa, regions=regs).zeta_star < 0  # the check passes at the end
+
+
+def test_lane_barrier_keeps_a_point_that_leaves_the_domain_on_recomputation():
+    """Seeded random grasp 39 at rho = 3: a lane's barrier point, accepted inside the domain in a batch of
+    trial steps, has s = a^2 - |y|^2 = 0 when recomputed alone at the next barrier weight
+    (graspkit._curved_margins.maximize_on_sphere_many); zeta_star raised LinAlgError ("Eigenvalues did not
+    converge").  Now that lane stays at its point: the answer is attained (zeta_i recomputed from the
+    surfaces), within rho of the nominal points, and not below the value at the smaller radius 2.9."""
+    grasp, regs = random_grasp(39)
+    res = zeta_star(grasp, 3.0, regions=regs)
+    vals, dist = attained(grasp, regs, res.motion, res.worst_contacts)
+    assert np.all(dist <= 3.0 * (1 + 1e-12))
+    assert vals.min() == pytest.approx(res.zeta_star, abs=1e-9)
+    assert res.zeta_star >= zeta_star(grasp, 2.9, regions=regs).zeta_star - 1e-9
