@@ -41,8 +41,8 @@ best of: the circle's local maximum near the best point of an angle grid (a safe
 iteration in the angle, analytic derivatives), the kinks of ``F`` on the circle (closed form), the
 maximiser of the linear part, the centre, and the closed-form unconstrained maximiser.  The outer
 problem over the unit sphere has local maxima; it is solved by a dense deterministic sample of the
-sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions and,
-on planar faces, the consistent motion of the structural :math:`\rho^s` search,
+sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions
+(:func:`_nominal_closure`; with curved regions its cheaper :func:`_curved_nominal_seed`) and, on planar faces, the consistent motion of the structural :math:`\rho^s` search,
 :func:`_structural_seed`), screened with a coarser angle grid (on planar faces in decreasing order of
 a closed-form upper bound of :math:`\min_i g_i`, stopping once no candidate left can rank: the same
 choice as screening all, see :func:`_screen`), then a local method from the ``n_polish`` best distinct
@@ -207,8 +207,9 @@ class _Problem:
     # polished again as extra candidates (a continuation in rho for Algorithms 2-3)
     warm: list = dataclasses.field(default_factory=list, repr=False)
     # seeds of Algorithm 1 that do not depend on rho, computed once per problem (Algorithms 2-3 run
-    # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum) and, on planar
-    # faces, ("structural", cap) (see _structural_seed)
+    # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum), with curved regions
+    # "curved-nominal" (its cheaper form for rho > 0, see _curved_nominal_seed) and, on planar faces,
+    # ("structural", cap) (see _structural_seed)
     seeds: dict = dataclasses.field(default_factory=dict, repr=False)
     # planar faces: the constant data of graspkit._alg1_planar (the coefficient rows of every contact)
     faces: dict = dataclasses.field(default_factory=dict, repr=False)
@@ -873,6 +874,19 @@ def _nominal_verdict(P: _Problem):
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="none")
 
 
+def _curved_nominal_seed(P: _Problem):
+    """With curved regions: the force-closure test of the nominal grasp whose motion seeds Algorithm 1 at
+    ``rho > 0`` (and whose verdict the curved direct rho^s uses): :func:`_nominal_closure`'s strict path,
+    but the inner polytope refined only until it certifies the verdict (``bracket_rtol=1``) and the best
+    start alone polished (``max_polish=1``).  On the pipe its motion is the strict one's to 4e-16, in 5.8 ms
+    of CPU against 14.5, and zeta* of 183 cold curved cases (the pipe at 4 radii, the random grasps 0-59 of
+    tests/test_rho_s_curved.py at 0.5, 1.5 and 3) moved by at most 1.7e-16.  Planar faces keep the strict
+    seed: with this one Algorithm 1 lost seeded grasp 215's maximum at rho = 1.5 (by 8.7e-3; its basin is
+    reached by a spare start that turns on the seed's last digits).  ``zeta*(0)`` is the strict test's
+    value everywhere."""
+    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="strict")
+
+
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
     when no rotation is consistent below the cap), cached per cap in ``P.seeds``.
@@ -1182,10 +1196,11 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     key = _seed_key(P)
     for k, v in _SEED_CACHE.get(key, {}).items():
         P.seeds.setdefault(k, v)
-    if "nominal" not in P.seeds:
+    nkey = "curved-nominal" if P.curved and rho > 0.0 else "nominal"
+    if nkey not in P.seeds:
         # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
         # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
-        P.seeds["nominal"] = _nominal_closure(P).motion[None]
+        P.seeds[nkey] = (_curved_nominal_seed(P) if nkey == "curved-nominal" else _nominal_closure(P)).motion[None]
     # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update)
     extra = None if rho == 0.0 else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
     _SEED_CACHE[key] = dict(P.seeds)
@@ -1201,7 +1216,7 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     pool = [_sphere_sample(samples, np.random.default_rng(20050404))]  # fixed: the deterministic sample
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
-    pool += [P.seeds["nominal"], extra]
+    pool += [P.seeds[nkey], extra]
     U = np.vstack(pool)
     spares: list[int] = []
     n_spares = _SPARE_STARTS if n_spares is None else n_spares
@@ -1783,9 +1798,9 @@ def _rho_s_curved_direct(P: _Problem, upper: float, zkw: dict[str, Any], zero_rt
     from . import _rho_s_curved as cv
 
     rho_U = rho_upper(P.regions)
-    fc0 = _nominal_closure(P)
+    fc0 = _curved_nominal_seed(P)  # its verdict is certified by its bracket
     # the nominal seed of Algorithm 1 (the check below) is this same solve's motion (see _zeta)
-    P.seeds.setdefault("nominal", fc0.motion[None])
+    P.seeds.setdefault("curved-nominal", fc0.motion[None])
     if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
         return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
     try:
