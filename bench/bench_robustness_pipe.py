@@ -6,8 +6,9 @@ Everything is measured in this one process; ratios are against baselines run her
   zeta*(0), the fixed-contact problem, certified);
 * baseline B: zeta*(4) of Example 1 (the wedge, planar faces).
 
-Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), its ratio to A and B and to the issue's
-60 ms target (the paper took 1.52 s); with --baseline, also ``rho_s(pipe)`` with its defaults (the direct
+Printed: Algorithm 1 at rho = 3 (ms per call, best of --repeat), warm (its rho-independent nominal seed
+cached by an earlier call on the pipe) and cold (the seed cache cleared: computed in the call, as a first
+call on a grasp pays it), their ratios to A and B and to the issue's 60 ms target (the paper took 1.52 s); with --baseline, also ``rho_s(pipe)`` with its defaults (the direct
 method, upper = rho_U, checked by Algorithm 1); the spread of zeta*(3) over 20 seeds; with --bisection, the
 paper's bisection (rho^U = 3, eps_rho = 1e-4, Table 2; the paper took 24.81 s) and the direct method
 (graspkit._rho_s_curved: no bisection; by default checked by one run of Algorithm 1 at 0.999 rho^s,
@@ -34,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from graspkit import robustness
 from graspkit.closure import force_closure
 from graspkit.robustness import rho_s, zeta_star
 from graspkit.spec import load_grasp_file
@@ -60,12 +62,20 @@ def timed_cpu(f, repeat=1):
     return out, best, cpu
 
 
+def cold_zeta_star(grasp, rho):
+    """zeta_star with the rho-independent seed cache cleared (the seeds computed in the call)."""
+    getattr(robustness, "_SEED_CACHE", {}).clear()
+    return zeta_star(grasp, rho)
+
+
 def compared_times(pipe, repeat: int, bisection: bool) -> dict:
     """The measurements compared with --baseline: {name: (value, wall ms, cpu ms)}."""
     zeta_star(pipe, 3.0)  # warm up imports and caches
     out = {}
     z, t, c = timed_cpu(lambda: zeta_star(pipe, 3.0), repeat)
     out["zeta*(3)"] = (z.zeta_star, t * 1e3, c * 1e3)
+    z, t, c = timed_cpu(lambda: cold_zeta_star(pipe, 3.0), repeat)
+    out["zeta*(3), cold"] = (z.zeta_star, t * 1e3, c * 1e3)
     # the standalone direct rho^s, the issue's target (<= 300 ms; this session's goal <= 200 ms): the
     # defaults (upper = rho_U, Algorithm 1's check on), and at upper = 3 with and without the check
     d, t, c = timed_cpu(lambda: rho_s(pipe), repeat)
@@ -108,8 +118,11 @@ def main() -> None:
     print(f"baseline A  pipe force_closure (zeta*(0)): {tA * 1e3:7.1f} ms")
     print(f"baseline B  wedge zeta*(4): {tB * 1e3:7.1f} ms")
     z, t1 = timed(lambda: zeta_star(pipe, 3.0), args.repeat)
-    print(f"Alg. 1      pipe zeta*(3) = {z.zeta_star:.10f}: {t1 * 1e3:7.1f} ms   ratio to A {t1 / tA:.2f}   "
-          f"to B {t1 / tB:.2f}   to the 60 ms target {t1 / 0.060:.1f}   (paper 1.52 s)")
+    print(f"Alg. 1      pipe zeta*(3) = {z.zeta_star:.10f}: warm {t1 * 1e3:7.1f} ms   ratio to A {t1 / tA:.2f}   "
+          f"to B {t1 / tB:.2f}   to the 60 ms target {t1 / 0.060:.2f}   (paper 1.52 s)")
+    zc, tc = timed(lambda: cold_zeta_star(pipe, 3.0), args.repeat)
+    print(f"Alg. 1      pipe zeta*(3) = {zc.zeta_star:.10f}: cold {tc * 1e3:7.1f} ms   ratio to A {tc / tA:.2f}   "
+          f"to B {tc / tB:.2f}   to the 60 ms target {tc / 0.060:.2f}")
     vals = [zeta_star(pipe, 3.0, seed=s).zeta_star for s in range(20)]
     print(f"20 seeds    zeta*(3): spread {max(vals) - min(vals):.2e} (must be <= 1e-8)")
     if args.bisection:
