@@ -1642,28 +1642,138 @@ def _line_polished(D: StructuralData, cap: float, best: tuple, tau_min: float, a
 
 # ----------------------------------------------------------------------------- polish and axis candidates
 
+#: the linear map w -> [w]_x (the matrix with [w]_x v = w x v), as ``(w @ _SKEW).reshape(..., 3, 3)``
+_SKEW = np.zeros((3, 9))
+_SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = -1.0, 1.0, 1.0, -1.0, -1.0, 1.0
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    """[w]_x of the vectors ``w`` (..., 3): (..., 3, 3), with [w]_x v = w x v."""
+    return (w @ _SKEW).reshape(w.shape[:-1] + (3, 3))
+
+
+def _offset_columns(E: np.ndarray, col: np.ndarray, n: int) -> np.ndarray:
+    """d r_k / d z (k, 3, n) of the contact points ``r_k = R0_k + E_k x_k`` (``E`` (k, 3, 2) the face
+    bases ``[o_k t_k]``) whose offsets ``x_k`` are the variables ``col[k], col[k] + 1`` of ``z`` (n,)."""
+    out = np.zeros((len(E), 3, n))
+    k = np.arange(len(E))
+    out[k, :, col] = E[:, :, 0]
+    out[k, :, col + 1] = E[:, :, 1]
+    return out
+
+
+class _SmoothCones:
+    r"""The smooth cone rows of the contacts ``idx`` and their Jacobians, from the motion :math:`\delta_k` at
+    the contacts and the rotation :math:`\varphi` (scaled frame): with ``g = (d_n, d_o, d_t)`` (the rows of
+    ``G_k = [n_k o_k t_k]^T`` times :math:`\delta_k`) and :math:`d_s = n_k^T\varphi`,
+    :math:`\zeta_k = d_n - q`, :math:`q = \sqrt{\mu^2(d_o^2 + d_t^2) + (\mu_s d_s)^2 + 10^{-300}}` (the
+    cone :math:`d_n \ge \|y\|`, written so that it is smooth where ``q > 0``), and the soft linear pairs
+    :math:`d_n \mp \mu_s d_s`.  The Jacobian is the chain rule:
+    :math:`d\zeta = dd_n - (\mu^2(d_o\,dd_o + d_t\,dd_t) + \mu_s^2 d_s\,dd_s)/q` (bounded where ``q -> 0``:
+    :math:`q \ge \mu\|(d_o, d_t)\|`)."""
+
+    def __init__(self, D: StructuralData, idx: np.ndarray):
+        self.G = np.stack([D.n[idx], D.o[idx], D.t[idx]], axis=1)  # (k, 3, 3)
+        self.n = D.n[idx]
+        self.mu, self.soc = D.mu[idx], D.soc_mu_s[idx]
+        self.mu2, self.soc2 = self.mu**2, self.soc**2
+        s = D.spin_lin[idx]
+        self.s = s if s.any() else None
+        self.lin = D.lin_mu_s[idx][s]
+
+    def project(self, delta: np.ndarray) -> np.ndarray:
+        """``g = G_k delta_k`` (k, 3)."""
+        return (self.G @ delta[:, :, None])[:, :, 0]
+
+    def values(self, g: np.ndarray, ds: np.ndarray):
+        """``zeta`` (k,) and the soft linear pair rows (a list of two arrays, or empty)."""
+        dn, do, dt = g[:, 0], g[:, 1], g[:, 2]
+        zeta = dn - np.sqrt(self.mu2 * (do * do + dt * dt) + (self.soc * ds) ** 2 + 1e-300)
+        if self.s is None:
+            return zeta, []
+        return zeta, [dn[self.s] - self.lin * ds[self.s], dn[self.s] + self.lin * ds[self.s]]
+
+    def jacobians(self, g: np.ndarray, Dg: np.ndarray, ds: np.ndarray, Dds: np.ndarray):
+        """The rows of :meth:`values` differentiated: ``Dg`` (k, 3, n) = d g / d z, ``Dds`` (k, n)."""
+        dn, do, dt = g[:, 0], g[:, 1], g[:, 2]
+        q = np.sqrt(self.mu2 * (do * do + dt * dt) + (self.soc * ds) ** 2 + 1e-300)
+        w = (self.mu2 / q)[:, None]
+        Dz = Dg[:, 0] - w * (do[:, None] * Dg[:, 1] + dt[:, None] * Dg[:, 2]) - (self.soc2 * ds / q)[:, None] * Dds
+        if self.s is None:
+            return Dz, []
+        Dn, Ds, lin = Dg[self.s, 0], Dds[self.s], self.lin[:, None]
+        return Dz, [Dn - lin * Ds, Dn + lin * Ds]
+
+
+def _disc_jacobian(t: float, x: np.ndarray, tcol: int, xcol: np.ndarray, n: int) -> np.ndarray:
+    """d(t^2 - ||x_k||^2)/dz (k, n), ``t`` the variable ``tcol`` and ``x_k`` the variables ``xcol[k], xcol[k] + 1``."""
+    J = np.zeros((len(x), n))
+    k = np.arange(len(x))
+    J[:, tcol] = 2.0 * t
+    J[k, xcol] = -2.0 * x[:, 0]
+    J[k, xcol + 1] = -2.0 * x[:, 1]
+    return J
+
+
+def _slsqp_converged(res, cons, jac, grad: np.ndarray, viol: float = 1e-12, stat: float = 1e-7) -> bool:
+    r"""Whether SLSQP's end point ``res`` (of min f s.t. ``cons(z) >= 0``, constant gradient ``grad``) is a local
+    minimum to first order: SLSQP reports success, or it stopped because its line search found no descent
+    (status 8) at a KKT point: every row ``>= -viol``, :math:`|\nabla f - J^T\lambda|_\infty \le` ``stat`` and
+    :math:`|\lambda_i c_i| \le` ``viol`` with SLSQP's multipliers :math:`\lambda \ge 0`.  With the exact
+    Jacobians the second happens at minima reached to rounding (seeded grasp 199 at kappa 2, 234 at kappa 1:
+    rows >= -1.3e-13, stationarity <= 1.1e-8; where status 8 came from a point that is not a minimum,
+    stationarity 3e-3 to 2e-2), where the finite-difference Jacobian had ended with success."""
+    if res.success:
+        return True
+    lam = getattr(res, "multipliers", None)
+    if res.status != 8 or lam is None:
+        return False
+    c = cons(res.x)
+    if len(lam) != len(c) or not np.isfinite(c).all() or c.min() < -viol or lam.min() < 0:
+        return False
+    return bool(np.abs(grad - jac(res.x).T @ lam).max() <= stat and np.abs(lam * c).max() <= viol)
+
 
 def _smooth_cones(D: StructuralData, phi0: np.ndarray, B: np.ndarray):
     r"""The constraints of the joint problem at ``phi = phi0 + B w`` as smooth functions of
-    ``z = (epsilon, w, t, x)`` (scaled frame), all ``>= 0``: :math:`d_n`,
-    :math:`d_n^2 - \mu^2(d_o^2 + d_t^2) - (\mu_s d_s)^2` (with :math:`d_n \ge 0` the cone of eqs. 12-14,
-    smooth also at its apex :math:`\delta_i = 0`, where the barrier form has no interior), the soft linear
-    torsion pair :math:`d_n \mp \mu_s d_s` and :math:`t^2 - \|x_i\|^2`."""
+    ``z = (epsilon, w, t, x)`` (scaled frame), all ``>= 0``: the cones of eqs. 12-14 as
+    :math:`d_n - \sqrt{\mu^2(d_o^2 + d_t^2) + (\mu_s d_s)^2}` (:class:`_SmoothCones`; they reach the apex
+    :math:`\delta_i = 0`, where the barrier form has no interior), the soft linear torsion pairs
+    :math:`d_n \mp \mu_s d_s` and :math:`t^2 - \|x_i\|^2`.  Returns ``(cons, jac)``: the rows and their
+    analytic Jacobian (rows, n): :math:`\delta_i = \varepsilon + \varphi\times r_i` with
+    :math:`r_i = R_{0i} + [o_i\ t_i]x_i`, so :math:`d\delta_i = d\varepsilon + [\varphi]_\times dr_i -
+    [r_i]_\times B\,dw`."""
     m = D.m
-    s = D.spin_lin
+    n = 6 + 2 * m
+    C = _SmoothCones(D, np.arange(m))
+    E = np.stack([D.o, D.t], axis=2)  # (m, 3, 2)
+    xcol = 6 + 2 * np.arange(m)
+    Deps = np.zeros((3, n))
+    Deps[:, 0:3] = np.eye(3)
+    Dphi = np.zeros((3, n))
+    Dphi[:, 3:5] = B
+    Dr = _offset_columns(E, xcol, n)
+    Dds = D.n @ Dphi
+
+    def parts(z):
+        phi = phi0 + B @ z[3:5]
+        x = z[6:].reshape(m, 2)
+        r = D.R0 + (E @ x[:, :, None])[:, :, 0]
+        delta = z[0:3] + r @ _skew(phi).T
+        return phi, x, r, C.project(delta), D.n @ phi
 
     def cons(z):
-        eps, w, t, x = z[0:3], z[3:5], z[5], z[6:].reshape(m, 2)
-        phi = phi0 + B @ w
-        r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
-        delta = eps + _cross(phi[None], r)
-        dn, do, dt, ds = (delta * D.n).sum(1), (delta * D.o).sum(1), (delta * D.t).sum(1), D.n @ phi
-        out = [dn - np.sqrt(D.mu**2 * (do * do + dt * dt) + (D.soc_mu_s * ds) ** 2 + 1e-300), t * t - (x * x).sum(1)]
-        if s.any():
-            out += [dn[s] - D.lin_mu_s[s] * ds[s], dn[s] + D.lin_mu_s[s] * ds[s]]
-        return np.concatenate(out)
+        phi, x, r, g, ds = parts(z)
+        zeta, lin = C.values(g, ds)
+        return np.concatenate([zeta, z[5] * z[5] - (x * x).sum(1)] + lin)
 
-    return cons
+    def jac(z):
+        phi, x, r, g, ds = parts(z)
+        Ddelta = Deps + _skew(phi) @ Dr - _skew(r) @ Dphi
+        Dz, lin = C.jacobians(g, C.G @ Ddelta, ds, Dds)
+        return np.vstack([Dz, _disc_jacobian(z[5], x, 5, xcol, n)] + lin)
+
+    return cons, jac
 
 
 def polish(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, t: float, *, max_iter: int = 100):
@@ -1678,13 +1788,14 @@ def polish(D: StructuralData, phi: np.ndarray, eps: np.ndarray, x: np.ndarray, t
     z0 = np.concatenate([eps, np.zeros(2), [t], x.ravel()])
     c = np.zeros_like(z0)
     c[5] = 1.0
+    cons, jac = _smooth_cones(D, phi, B)
     res = minimize(lambda z: z[5], z0, jac=lambda z: c, method="SLSQP",
-                   constraints=[{"type": "ineq", "fun": _smooth_cones(D, phi, B)}],
+                   constraints=[{"type": "ineq", "fun": cons, "jac": jac}],
                    options={"maxiter": max_iter, "ftol": 1e-14})
     z = res.x
     p = phi + B @ z[3:5]
     nrm = float(np.linalg.norm(p))
-    return p / nrm, z[0:3] / nrm, z[6:].reshape(D.m, 2), bool(res.success)
+    return p / nrm, z[0:3] / nrm, z[6:].reshape(D.m, 2), _slsqp_converged(res, cons, jac, c)
 
 
 def _hard(D: StructuralData) -> np.ndarray:
@@ -1828,43 +1939,69 @@ def pair_axis_starts(D: StructuralData, cap: float, best: float | None = None, r
     return out, solves
 
 
+def _axis_constraints(D: StructuralData, S: np.ndarray, sense: float):
+    r"""The constraints of :func:`polish_axis` over ``z = (t, x_1..x_m)`` (scaled frame), all ``>= 0``: the
+    smooth cones (:class:`_SmoothCones`) of the contacts not in ``S``, :math:`t^2 - \|x_k\|^2` for all, the soft
+    linear pairs.  With :math:`r_k = R_{0k} + [o_k\ t_k]x_k`, :math:`\varphi = \pm(r_i - r_j)` and
+    :math:`\varepsilon = -\varphi\times r_i`, :math:`\delta_k = \varphi\times w_k`, :math:`w_k = r_k - r_i`, so
+    :math:`d\delta_k = [\varphi]_\times dw_k - [w_k]_\times d\varphi` with the constant
+    :math:`d\varphi = \pm(dr_i - dr_j)`, :math:`dw_k = dr_k - dr_i`.  Returns ``(motion, cons, jac)``:
+    ``motion(z)`` the rotation :math:`\varphi`, and the rows with their analytic Jacobian (rows, 1 + 2m)."""
+    m = D.m
+    n = 1 + 2 * m
+    i, j = np.flatnonzero(S)
+    F = np.flatnonzero(~S)
+    C = _SmoothCones(D, F)
+    E = np.stack([D.o, D.t], axis=2)  # (m, 3, 2)
+    xcol = 1 + 2 * np.arange(m)
+    Dr = _offset_columns(E, xcol, n)
+    Dphi = sense * (Dr[i] - Dr[j])
+    DW = Dr[F] - Dr[i]
+    Dds = C.n @ Dphi
+
+    def parts(z):
+        x = z[1:].reshape(m, 2)
+        r = D.R0 + (E @ x[:, :, None])[:, :, 0]
+        phi = sense * (r[i] - r[j])
+        W = r[F] - r[i]
+        return x, phi, W, C.project(W @ _skew(phi).T), C.n @ phi
+
+    def motion(z):
+        return parts(z)[1]
+
+    def cons(z):
+        x, phi, W, g, ds = parts(z)
+        zeta, lin = C.values(g, ds)
+        return np.concatenate([zeta, z[0] * z[0] - (x * x).sum(1)] + lin)
+
+    def jac(z):
+        x, phi, W, g, ds = parts(z)
+        Ddelta = _skew(phi) @ DW - _skew(W) @ Dphi
+        Dz, lin = C.jacobians(g, C.G @ Ddelta, ds, Dds)
+        return np.vstack([Dz, _disc_jacobian(z[0], x, 0, xcol, n)] + lin)
+
+    return motion, cons, jac
+
+
 def polish_axis(D: StructuralData, S: np.ndarray, x: np.ndarray, t: float, *, sense: float = 1.0,
                 max_iter: int = 100):
     r"""A local solve (SLSQP) over the motions that keep the two hard contacts ``S`` (bool (m,)) on the
     rotation axis: with :math:`r_i = R_{0i} + X_i` the axis is the line through :math:`r_i, r_j`,
     :math:`\varphi = \pm(r_i - r_j)` (``sense``, ``i < j``), :math:`\varepsilon = -\varphi\times r_i` (so
-    :math:`\delta_i = \delta_j = 0` identically), and the variables are ``(t, x)``; the other contacts keep the smooth cone constraints
-    of :func:`_smooth_cones`.  Returns the unit direction and whether SLSQP converged."""
+    :math:`\delta_i = \delta_j = 0` identically), and the variables are ``(t, x)``; the other contacts keep the
+    smooth cone constraints (:func:`_axis_constraints`, with their analytic Jacobian).  Returns the unit
+    direction and whether SLSQP converged."""
     from scipy.optimize import minimize
 
-    m = D.m
-    i, j = np.flatnonzero(S)
-    F = ~S
-    s = D.spin_lin & F
-
-    def motion(z):
-        x = z[1:].reshape(m, 2)
-        r = D.R0 + x[:, 0:1] * D.o + x[:, 1:2] * D.t
-        phi = sense * (r[i] - r[j])
-        return phi, -np.cross(phi, r[i]), r, x
-
-    def cons(z):
-        phi, eps, r, x = motion(z)
-        delta = eps + _cross(phi[None], r)
-        dn, do, dt, ds = (delta * D.n).sum(1), (delta * D.o).sum(1), (delta * D.t).sum(1), D.n @ phi
-        zeta = dn - np.sqrt(D.mu**2 * (do * do + dt * dt) + (D.soc_mu_s * ds) ** 2 + 1e-300)
-        out = [zeta[F], z[0] ** 2 - (x * x).sum(1)]
-        if s.any():
-            out += [dn[s] - D.lin_mu_s[s] * ds[s], dn[s] + D.lin_mu_s[s] * ds[s]]
-        return np.concatenate(out)
-
+    motion, cons, jac = _axis_constraints(D, S, sense)
     z0 = np.concatenate([[t], x.ravel()])
     c = np.zeros_like(z0)
     c[0] = 1.0
-    res = minimize(lambda z: z[0], z0, jac=lambda z: c, method="SLSQP", constraints=[{"type": "ineq", "fun": cons}],
+    res = minimize(lambda z: z[0], z0, jac=lambda z: c, method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": cons, "jac": jac}],
                    options={"maxiter": max_iter, "ftol": 1e-14})
-    phi = motion(res.x)[0]
-    return phi / np.linalg.norm(phi), bool(res.success)
+    phi = motion(res.x)
+    return phi / np.linalg.norm(phi), _slsqp_converged(res, cons, jac, c)
 
 
 def _set_widths(R: np.ndarray) -> np.ndarray:
