@@ -23,7 +23,8 @@ offsets with the set kept collinear by equality constraints (as
 :func:`graspkit._rho_s_structural.polish_axis` does for a pair) stopped at 0.7255777, and a pattern
 search over the directions of the SOCP value at a fixed direction
 (:func:`graspkit._rho_s_bound.axis_v`, a max of the held contacts' distances with a curved valley)
-crawled, 0.7255515-0.7256136 in 0.6-4 s.  All in the search's centred, scaled frame.
+crawled, 0.7255515-0.7256136 in 0.6-4 s.  SLSQP gets the analytic Jacobian of the constraints
+(:func:`_line_constraints`; before, forward differences).  All in the search's centred, scaled frame.
 """
 
 from __future__ import annotations

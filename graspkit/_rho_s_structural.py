@@ -129,6 +129,20 @@ Search over the sphere
    were found before only by the branch and bound fallback of the caller's check.  On the wedge (two hard
    contacts) the step costs its screens only (about 0.5 ms).
 
+   The three SLSQP polishes get the analytic Jacobians of their constraints (:class:`_SmoothCones` and the
+   chain rule through the motion: :func:`_smooth_cones`, :func:`_axis_constraints`,
+   :func:`graspkit._rho_s_line._line_constraints`; tests/test_structural_polish_jacobians.py checks them
+   against central differences); SLSQP formed them before by forward differences, which on seeded grasp 103 (7
+   contacts, kappa 1, the cap of :func:`graspkit.robustness._structural_seed`) were 0.86 s of the search's
+   1.3 s.  A polish counts as converged when SLSQP succeeds or stops at a KKT point (:func:`_slsqp_converged`:
+   with exact Jacobians SLSQP may end its line search at a minimum reached to rounding).  Measured against
+   75eecd1 (one BLAS thread, best of 3): the search on grasps 103, 150, 199 1.22-1.26, 1.04-1.07, 0.95 s ->
+   0.62-0.67, 0.68, 0.74-0.76 s; ``rho_s`` of them 1.44, 1.24, 1.36 -> 0.81, 0.90, 1.10 s, and of grasp 104 at
+   kappa 1 3.1 -> 0.61 s (its polish now converges, so no Brent run).  The polished points move in the last
+   digits: on seeded grasps 0-299 at kappa 1 and 2 (``rho_s``, 1000 samples) 577 of 600 values equal bit for
+   bit, 17 lower and 6 higher, all within 1e-12 relative but grasp 103 at kappa 1 (5.0e-10 lower) and 104
+   (3.9e-11 lower); the same check rounds.
+
 Global optimality is not certified: the result is the best local minimum reached from the sample.
 Every returned value is an upper bound of :math:`\rho^s` attained by an explicit consistent motion
 and contact placement (checked by the caller).  Against a search 10 times denser (4000 + 240 per
