@@ -1709,7 +1709,7 @@ class _SmoothCones:
 
     def jacobians(self, g: np.ndarray, Dg: np.ndarray, ds: np.ndarray, Dds: np.ndarray):
         """The rows of :meth:`values` differentiated: ``Dg`` (k, 3, n) = d g / d z, ``Dds`` (k, n)."""
-        dn, do, dt = g[:, 0], g[:, 1], g[:, 2]
+        do, dt = g[:, 1], g[:, 2]
         q = np.sqrt(self.mu2 * (do * do + dt * dt) + (self.soc * ds) ** 2 + 1e-300)
         w = (self.mu2 / q)[:, None]
         Dz = Dg[:, 0] - w * (do[:, None] * Dg[:, 1] + dt[:, None] * Dg[:, 2]) - (self.soc2 * ds / q)[:, None] * Dds
