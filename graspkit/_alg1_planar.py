@@ -51,7 +51,7 @@ Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (12), (14), (40), Algorithm 1.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -82,6 +82,23 @@ class FaceData:
     spin_e: np.ndarray
     spin_l: np.ndarray
     friction: np.ndarray  # indices of the contacts with friction (code != 0)
+    #: derived once (not arguments): the models of the contacts with friction (``fr``, indexed by
+    #: ``friction``) and of all, so that the inner loops do not index or compare them again
+    fr: dict = field(init=False, repr=False)
+    all_: dict = field(init=False, repr=False)
+
+    def __post_init__(self):
+        f, code, alpha = self.friction, np.asarray(self.code), self.alpha
+        fr = {"code": code[f], "alpha": alpha[f], "spin_e": self.spin_e[f], "spin_l": self.spin_l[f]}
+        fr["mu"] = np.sqrt(fr["alpha"])
+        fr["alpha_col"] = fr["alpha"][:, None]
+        fr["sfce"], fr["sfcl"] = fr["code"] == 2, fr["code"] == 3
+        fr["any_sfcl"] = bool(fr["sfcl"].any())
+        pos = alpha > 0
+        all_ = {"sqrt_alpha": np.sqrt(alpha), "hard": code == 1, "sfcl": code == 3,
+                "kink_ratio": np.where(pos, self.spin_l / np.sqrt(np.where(pos, alpha, 1.0)), 0.0)}
+        object.__setattr__(self, "fr", fr)
+        object.__setattr__(self, "all_", all_)
 
     @property
     def m(self) -> int:
@@ -154,30 +171,36 @@ def _grid(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int, tol: float = 1e-14,
-                   split: int | None = None):
+                   split: int | None = None, parts: tuple | None = None):
     """Local maxima of zeta on the circle ||x|| = rho for the contacts with friction: the one near the
     best of ``grid`` equally spaced angles (safeguarded Newton), and the kinks of ``F`` (the circle point
     nearest to a hard contact's apex; the angles where SFCl's two branches meet): angles (N, mf, 4).
     The Newton iteration stops when its largest step is below ``tol``; with ``split``, for the rows
-    before it and those from it apart (each group's angles those of a call on it alone)."""
-    f = D.friction
-    a0, a1, a2, b1, b2, s = C[:, :, f]
-    al = D.alpha[f]
-    beta = (D.spin_e[f] * s) ** 2
-    gam = (D.spin_l[f] * s) ** 2
+    before it and those from it apart (each group's angles those of a call on it alone).  ``parts``:
+    the coefficients of the contacts with friction ``C[:, :, D.friction]`` and their ``beta``,
+    ``gamma`` when the caller has them (:func:`margins`: the same arrays, formed once)."""
+    fr = D.fr
+    if parts is None:
+        Cf = C[:, :, D.friction]
+        s = Cf[5]
+        parts = (Cf, (fr["spin_e"] * s) ** 2, (fr["spin_l"] * s) ** 2)
+    Cf, beta, gam = parts
+    a0, a1, a2, b1, b2, s = Cf
+    al = fr["alpha"]
     P0 = b1 * b1 + b2 * b2 + (s * rho) ** 2
     Pc, Ps = 2.0 * rho * s * b2, -2.0 * rho * s * b1
     A1, A2 = rho * a1, rho * a2
     th, cg, sg = _grid(grid)
     V = a0[..., None] + A1[..., None] * cg + A2[..., None] * sg - np.sqrt(np.maximum(
-        al[:, None] * (P0[..., None] + Pc[..., None] * cg + Ps[..., None] * sg) + beta[..., None], gam[..., None]))
-    t0 = th[np.argmax(V, axis=-1)]
+        fr["alpha_col"] * (P0[..., None] + Pc[..., None] * cg + Ps[..., None] * sg) + beta[..., None], gam[..., None]))
+    t0 = th[V.argmax(axis=-1)]
     h = 2.0 * np.pi / grid
     lo, hi, t = t0 - h, t0 + h, t0
     N = t.shape[0]
     cut = split if split is not None and 0 < split < N else N
-    groups = [slice(0, cut)] + ([slice(cut, N)] if cut < N else [])
+    starts = [0] + ([cut] if cut < N else [])  # the groups' first rows
     act = np.ones(N, dtype=bool)  # the rows of the groups still iterating
+    going = [True] * len(starts)  # the same per group
     for _ in range(iters):
         c, sn = np.cos(t), np.sin(t)
         P = P0 + Pc * c + Ps * sn
@@ -196,26 +219,28 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
         neg = d2 < 0
         newton = t - d1 / np.where(neg, d2, -1.0)
         tn = np.where(neg & (newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
-        if len(groups) == 1:
+        if len(starts) == 1:
             step = np.abs(tn - t).max()
             t = tn
             if step <= tol:
                 break
             continue
-        steps = np.abs(tn - t)
-        t = np.where(act[:, None], tn, t)  # (a stopped group's brackets move on, unused)
-        for g in groups:
-            if act[g].any() and steps[g].max() <= tol:
-                act[g] = False
-        if not act.any():
+        # each group's largest step (the maximum of its rows' maxima: the same value as over its rows)
+        steps = np.maximum.reduceat(np.abs(tn - t).max(axis=1), starts).tolist()
+        t = tn if all(going) else np.where(act[:, None], tn, t)  # (a stopped group's brackets move on, unused)
+        for gi, st in enumerate(steps):
+            if going[gi] and st <= tol:
+                going[gi] = False
+                act[starts[gi]:(starts[gi + 1] if gi + 1 < len(starts) else N)] = False
+        if not any(going):
             break
     # kinks: the apex x = J b / s of a hard contact projected on the circle; SFCl where
     # alpha P(theta) = gamma, P = P0 + R cos(theta - psi)
     t_apex = np.arctan2(b1, -b2) + np.where(s < 0, np.pi, 0.0)
-    sfcl = D.code[f] == 3
     out = np.empty(t.shape + (4,))
     out[..., 0], out[..., 1] = t0, t
-    if sfcl.any():
+    if fr["any_sfcl"]:
+        sfcl = fr["sfcl"]
         R = np.hypot(Pc, Ps)
         psi = np.arctan2(Ps, Pc)
         cosk = np.clip((gam / np.where(al > 0, al, 1.0) - P0) / np.where(R > 0, R, 1.0), -1.0, 1.0)
@@ -229,7 +254,10 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
 
 def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16, split: int | None = None):
     """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x) for motions ``U`` (N, 6): the values
-    (N, m) and the maximisers x (N, m, 2) (in-face offsets along the nominal (o_i, t_i))."""
+    (N, m) and the maximisers x (N, m, 2) (in-face offsets along the nominal (o_i, t_i)).  The
+    coefficients of the contacts with friction and their spin terms are formed once for the circle
+    search and the candidates, the contacts' models read from :attr:`FaceData.fr` (the same values
+    bit for bit as forming them in each)."""
     C = coefficients(D, U, split)
     N, m = C.shape[1:]
     if rho == 0.0:
@@ -248,21 +276,22 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     f = D.friction
     if len(f) == 0:
         return G, X
-    a0, a1, a2, b1, b2, s = C[:, :, f]
-    code, al, se, sl = D.code[f], D.alpha[f], D.spin_e[f], D.spin_l[f]
+    fr = D.fr
+    Cf = C[:, :, f]
+    a0, a1, a2, b1, b2, s = Cf
+    al, se, sl, mu = fr["alpha"], fr["spin_e"], fr["spin_l"], fr["mu"]
     beta, gam = (se * s) ** 2, (sl * s) ** 2
 
-    tc = _circle_search(D, C, rho, grid, iters, split=split)  # the circle's local maximum and kinks (N, mf, 4)
+    tc = _circle_search(D, C, rho, grid, iters, split=split, parts=(Cf, beta, gam))  # (N, mf, 4)
     # the unconstrained maximiser: y = b + s J x maximises L.y - F(|y|), L = J a / s
     ok = np.abs(s) > 1e-300
     ss = np.where(ok, s, 1.0)
     L1, L2 = -a2 / ss, a1 / ss
     nL = np.hypot(L1, L2)
-    mu = np.sqrt(al)
     below = nL < mu
     ams = np.abs(s)
-    tq = np.where(code == 2, se * ams * nL / (mu * np.sqrt(np.maximum(mu * mu - nL * nL, 1e-300))), 0.0)
-    tq = np.where(code == 3, sl * ams / mu, tq)
+    tq = np.where(fr["sfce"], se * ams * nL / (mu * np.sqrt(np.maximum(mu * mu - nL * nL, 1e-300))), 0.0)
+    tq = np.where(fr["sfcl"], sl * ams / mu, tq)
     tq = np.where(below, tq, 0.0)
     nLs = np.where(nL > 0, nL, 1.0)
     v1, v2 = tq * L1 / nLs - b1, tq * L2 / nLs - b2
@@ -279,8 +308,8 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
     K1[..., 6], K2[..., 6] = np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)
     e1, e2 = b1[..., None] - s[..., None] * K2, b2[..., None] + s[..., None] * K1
     V = a0[..., None] + a1[..., None] * K1 + a2[..., None] * K2 - np.sqrt(np.maximum(
-        al[:, None] * (e1 * e1 + e2 * e2) + beta[..., None], gam[..., None]))
-    j = np.argmax(V, axis=-1).ravel() + 7 * np.arange(V.size // 7)  # flat indices of the first best
+        fr["alpha_col"] * (e1 * e1 + e2 * e2) + beta[..., None], gam[..., None]))
+    j = V.argmax(axis=-1).ravel() + 7 * np.arange(V.size // 7)  # flat indices of the first best
     G[:, f] = V.reshape(-1)[j].reshape(s.shape)
     X[:, f, 0] = K1.reshape(-1)[j].reshape(s.shape)
     X[:, f, 1] = K2.reshape(-1)[j].reshape(s.shape)
@@ -464,33 +493,84 @@ def _tangent_bases(U: np.ndarray) -> np.ndarray:
     return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
 
 
+#: The LAPACK drivers behind numpy.linalg.solve / eigh / eigvalsh, called directly (the wrappers' argument
+#: checks cost more than the solves of these tiny systems): the same routines on the same arrays, so the
+#: same results bit for bit; a singular system or a failed eigensolver raises the floating-point
+#: "invalid" flag, which the wrappers turn into LinAlgError and :func:`_lapack` too.
+try:
+    from numpy.linalg import _umath_linalg as _LAPACK
+except ImportError:  # pragma: no cover - a numpy without the module: the public wrappers
+    _LAPACK = None
+
+
+def _lapack(name: str, *args):
+    """``numpy.linalg._umath_linalg.<name>(*args)`` in float64, with the errors of the public wrapper
+    (LinAlgError where it raises one)."""
+    sig = "d->dd" if name == "eigh_lo" else ("d->d" if name == "eigvalsh_lo" else "dd->d")
+    try:
+        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
+            return getattr(_LAPACK, name)(*args, signature=sig)
+    except FloatingPointError:
+        raise np.linalg.LinAlgError("Singular matrix" if name == "solve" else "Eigenvalues did not converge") from None
+
+
+def _eigh(A: np.ndarray):
+    """``numpy.linalg.eigh(A)`` (eigenvalues, eigenvectors) of stacked symmetric ``A``, bit for bit."""
+    return np.linalg.eigh(A) if _LAPACK is None else _lapack("eigh_lo", A)
+
+
+def _eigvalsh(A: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.eigvalsh(A)`` of stacked symmetric ``A``, bit for bit."""
+    return np.linalg.eigvalsh(A) if _LAPACK is None else _lapack("eigvalsh_lo", A)
+
+
+def _norms(V: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.ndarray:
+    """``numpy.linalg.norm(V, axis=axis, keepdims=keepdims)`` of a real array: the square root of the
+    reduced squares, the wrapper's own formula without its argument handling (bit for bit)."""
+    return np.sqrt(np.add.reduce(V * V, axis=axis, keepdims=keepdims))
+
+
 def _solve(M: np.ndarray, R: np.ndarray, split: int | None = None) -> np.ndarray:
     """The solutions of the systems ``M`` (N, n, n) for ``R`` (N, n, r), by least squares (pinv) if one
     is singular; with ``split``, the rows before it and those from it apart when one is (each group's
-    solutions those of a call on it alone)."""
+    solutions those of a call on it alone).  LAPACK's ``gesv`` solves each system on its own, so a
+    system's solution does not depend on the others in the call (as long as none is singular)."""
     try:
-        return np.linalg.solve(M, R)
+        return np.linalg.solve(M, R) if _LAPACK is None else _lapack("solve", M, R)
     except np.linalg.LinAlgError:
         if split is None or not 0 < split < len(M):
             return np.linalg.pinv(M) @ R
         return np.concatenate([_solve(M[:split], R[:split]), _solve(M[split:], R[split:])])
 
 
-def _support_kkt(ng: np.ndarray, Kb: np.ndarray, W: np.ndarray, split: int | None = None):
-    """The KKT solutions of the simplex QP restricted to the supports ``W`` (N, k) (boolean), given
-    ``ng`` = -g (N, k): lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1)
-    is the bordered matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and
-    columns on the support, the identity off it."""
-    N, k = ng.shape
-    We = np.ones((N, k + 1))
-    Wk = We[:, :k]
-    Wk[...] = W
-    M = Kb * (We[:, :, None] * We[:, None, :])
-    M.reshape(N, -1)[:, :(k + 1) * k:k + 2] += 1.0 - Wk  # the identity off the support
-    rhs = np.ones((N, k + 1, 1))
-    np.multiply(ng, Wk, out=rhs[:, :k, 0])
-    sol = _solve(M, rhs, split)[..., 0]  # a singular support: least squares
-    return sol[:, :k], sol[:, k]
+class _SupportSystems:
+    """The KKT solutions of the simplex QP restricted to supports ``W`` (N, k) (boolean), given ``ng`` =
+    -g (N, k): lambda (N, k) (zero off the support) and tau (N,).  ``Kb`` (N, k + 1, k + 1) is the
+    bordered matrix ``[[K, -1], [1, 0]]`` (:func:`_simplex_qp`): the system is its rows and columns on
+    the support, the identity off it.  One instance per QP: the masks, the matrices and the right-hand
+    sides are formed in buffers allocated once (the same products and sums as forming them anew: the
+    same systems bit for bit)."""
+
+    def __init__(self, ng: np.ndarray, Kb: np.ndarray, split: int | None = None):
+        N, k = ng.shape
+        self.ng, self.Kb, self.split, self.k = ng, Kb, split, k
+        self.We = np.ones((N, k + 1))  # the support and the border row (always on)
+        self.Wk = self.We[:, :k]
+        self.mask = np.empty((N, k + 1, k + 1))
+        self.M = np.empty((N, k + 1, k + 1))
+        self.diag = self.M.reshape(N, -1)[:, :(k + 1) * k:k + 2]  # the first k diagonal entries
+        self.rhs = np.ones((N, k + 1, 1))
+        self.rhs_k = self.rhs[:, :k, 0]
+
+    def __call__(self, W: np.ndarray):
+        We, Wk, M, k = self.We, self.Wk, self.M, self.k
+        Wk[...] = W
+        np.multiply(We[:, :, None], We[:, None, :], out=self.mask)
+        np.multiply(self.Kb, self.mask, out=M)
+        self.diag += 1.0 - Wk  # the identity off the support
+        np.multiply(self.ng, Wk, out=self.rhs_k)
+        sol = _solve(M, self.rhs, self.split)[..., 0]  # a singular support: least squares
+        return sol[:, :k], sol[:, k]
 
 
 def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1e-12, split: int | None = None):
@@ -508,6 +588,7 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     Kb[:, :k, k] = -1.0
     Kb[:, k, :k] = 1.0
     ng = -g
+    kkt = _SupportSystems(ng, Kb, split)
     thr = -tol * np.maximum(np.max(np.abs(g), axis=1), 1e-300)
     vmin = np.argmin(g, axis=1)
     W = guess & True
@@ -516,7 +597,7 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     # a feasible start: drop the most negative multiplier of the guess until its solution is
     # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
     for _ in range(k):
-        cand, tau = _support_kkt(ng, Kb, W, split)
+        cand, tau = kkt(W)
         bad = np.where(W, cand, np.inf)
         jn = np.argmin(bad, axis=1)
         neg = bad[rows, jn] < -tol
@@ -526,13 +607,13 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
         empty = ~W.any(axis=1)
         W[rows[empty], vmin[empty]] = True
     else:
-        cand, tau = _support_kkt(ng, Kb, W, split)
+        cand, tau = kkt(W)
     lam = np.where(W, np.maximum(cand, 0.0), 0.0)
     live = np.ones(N, dtype=bool)  # not done
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):
         if step:
-            cand, tau = _support_kkt(ng, Kb, W, split)
+            cand, tau = kkt(W)
         okW = (~W | (cand >= -tol)).all(axis=1) & live
         lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
         mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
@@ -572,12 +653,12 @@ def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray,
     wt = wt / np.maximum(wt.sum(axis=1, keepdims=True), 1e-300)
     pbar = np.einsum("nk,nka->na", wt, p)
     Dv = (p - pbar[:, None]) * on[..., None]
-    ev, evec = np.linalg.eigh(np.einsum("nka,nkb->nab", Dv, Dv))
+    ev, evec = _eigh(np.einsum("nka,nkb->nab", Dv, Dv))
     span = (ev > 1e-20 * np.maximum(ev[:, -1:], 1e-300)) & (ev > 0)
     YY = np.einsum("nai,ni,nbi->nab", evec, span.astype(float), evec)
     sig = 2.0 * np.sqrt((Bm * Bm).sum(axis=(1, 2))) + 1e-8 * scale  # >= twice the spectral norm
     Bm = Bm + sig[:, None, None] * YY
-    emin = np.linalg.eigvalsh(Bm)[:, 0]
+    emin = _eigvalsh(Bm)[:, 0]
     shift = np.where(emin <= 0, 1e-10 * scale - emin, 0.0)
     return Bm + shift[:, None, None] * np.eye(Bm.shape[-1])
 
@@ -605,7 +686,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     point: it is in a basin searched already; once the others are done, it stops unless it is above
     all of them (so that the spares cost little more than their share of the others' iterations)."""
     U = np.asarray(U0, dtype=float)
-    U = U / np.linalg.norm(U, axis=1, keepdims=True)
+    U = U / _norms(U, axis=1, keepdims=True)
     N, m = len(U), D.m
     first = N if spare_from is None else min(int(spare_from), N)  # the spares: from here on
     G, X = margins(D, U, rho, grid, split=first)
@@ -672,7 +753,7 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         # joint solver rose by 0.3-0.85, KKT residuals ~1 x scale) and lowered the bar for abandoning
         # the other starts.
         sane = pred >= -1e-9 * scale
-        stop = sane & ((pred <= tol * scale) | (np.linalg.norm(d, axis=1) <= 1e-13) |
+        stop = sane & ((pred <= tol * scale) | (_norms(d, axis=1) <= 1e-13) |
                        ((radius[idx] < 1e-12) & (pred <= 1e-12 * scale)))
         if stop.any():
             ok = np.all(sm | (lq <= 1e-12), axis=1) & ~bad
@@ -701,12 +782,12 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         gi = idx[go]
         iters[gi] += 1
         # the step, shortened to the trust radius; its predicted gain on the model
-        nd = np.linalg.norm(d[go], axis=1)
+        nd = _norms(d[go], axis=1)
         alpha = np.minimum(1.0, radius[gi] / np.maximum(nd, 1e-300))
         ds = d[go] * alpha[:, None]
         pr = np.min(gs[go] + np.einsum("nka,na->nk", p[go], ds), axis=1) - 0.5 * np.einsum("na,nab,nb->n", ds, B[go], ds) - v0[go]
         un = u[go] + np.einsum("nab,nb->na", Q[go], ds)
-        un /= np.linalg.norm(un, axis=1, keepdims=True)
+        un /= _norms(un, axis=1, keepdims=True)
         Gn, Xn = margins(D, un, rho, grid, split=int(np.sum(gi < first)))
         vn = Gn.min(axis=1)
         gain = vn - v0[go]
@@ -734,23 +815,23 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         # starts that met (each other, or a converged end point): keep the first
         li = np.flatnonzero(live & ~spare)
         if len(li) > 1:
-            dd = np.linalg.norm(U[li][:, None] - U[li][None], axis=2)
+            dd = _norms(U[li][:, None] - U[li][None], axis=2)
             dup = np.triu(dd < 1e-9, 1).any(axis=0)
             live[li[dup]] = False
             gave_up[li[dup]] = True
         li = np.flatnonzero(live & ~spare)
         if len(li) and (conv & ~spare).any():
-            near = np.any(np.linalg.norm(U[li][:, None] - U[conv & ~spare][None], axis=2) < meet, axis=1)
+            near = np.any(_norms(U[li][:, None] - U[conv & ~spare][None], axis=2) < meet, axis=1)
             live[li[near]] = False
             gave_up[li[near]] = True
         si = np.flatnonzero(live & spare)
         if len(si):  # a spare within merge of another start's point at least as high: a basin searched already
-            d = np.linalg.norm(U[si][:, None] - U[None], axis=2)
+            d = _norms(U[si][:, None] - U[None], axis=2)
             higher = (val[None, :] > val[si][:, None]) | ((val[None, :] == val[si][:, None]) &
                                                           (np.arange(N)[None, :] < si[:, None]))
             close = ((d < merge) & higher).any(axis=1)
             if conv.any():
-                close |= np.any(np.linalg.norm(U[si][:, None] - U[conv][None], axis=2) < meet, axis=1)
+                close |= np.any(_norms(U[si][:, None] - U[conv][None], axis=2) < meet, axis=1)
             live[si[close]] = False
             gave_up[si[close]] = True
     return SQPResult(U, val, G, X, conv, iters, gave_up, stalled)
