@@ -59,6 +59,41 @@ __all__ = ["FaceData", "face_data", "coefficients", "values", "margins", "margin
            "SQPResult"]
 
 
+_CONSTS: dict[float, np.ndarray] = {}
+
+
+def _c(x: float) -> np.ndarray:
+    """A read-only 0-d float64 array of ``x`` (formed once per value; a zero, whose sign a dictionary
+    key would lose, each time).  As an operand of a ufunc with float64 arrays it gives the values of the
+    Python float ``x`` bit for bit (both are float64 operands of the same loop), without the conversion
+    of a Python scalar at every call (a third of the cost of an operation on the small arrays of the
+    SQP)."""
+    a = _CONSTS.get(x)
+    if a is None:
+        a = np.array(x, dtype=float)
+        a.flags.writeable = False
+        if x != 0.0:
+            if len(_CONSTS) > 4096:
+                _CONSTS.clear()
+            _CONSTS[x] = a
+    return a
+
+
+_0, _1, _2, _4, _HALF, _M1, _INF, _3 = (_c(v) for v in (0.0, 1.0, 2.0, 4.0, 0.5, -1.0, np.inf, 3.0))
+_TINY, _PI = _c(1e-300), _c(np.pi)
+_any = np.logical_or.reduce  # ``a.any()`` of a 1-d boolean array, without the method's wrapper
+_EYES: dict[int, np.ndarray] = {}
+
+
+def _eye(n: int) -> np.ndarray:
+    """A read-only identity matrix of order ``n`` (formed once per ``n``)."""
+    e = _EYES.get(n)
+    if e is None:
+        e = _EYES[n] = np.eye(n)
+        e.flags.writeable = False
+    return e
+
+
 @dataclass(frozen=True, eq=False)
 class FaceData:
     """Constant data of the planar contacts of one problem.
@@ -96,6 +131,7 @@ class FaceData:
         fr["any_sfcl"] = bool(fr["sfcl"].any())
         pos = alpha > 0
         all_ = {"sqrt_alpha": np.sqrt(alpha), "hard": code == 1, "sfcl": code == 3,
+                "rows": tuple(self.rows[i] for i in range(6)),
                 "kink_ratio": np.where(pos, self.spin_l / np.sqrt(np.where(pos, alpha, 1.0)), 0.0)}
         object.__setattr__(self, "fr", fr)
         object.__setattr__(self, "all_", all_)
@@ -185,40 +221,42 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
         s = Cf[5]
         parts = (Cf, (fr["spin_e"] * s) ** 2, (fr["spin_l"] * s) ** 2)
     Cf, beta, gam = parts
-    a0, a1, a2, b1, b2, s = Cf
+    a0, a1, a2, b1, b2, s = Cf[0], Cf[1], Cf[2], Cf[3], Cf[4], Cf[5]  # (indexing: cheaper than unpacking)
     al = fr["alpha"]
-    P0 = b1 * b1 + b2 * b2 + (s * rho) ** 2
-    Pc, Ps = 2.0 * rho * s * b2, -2.0 * rho * s * b1
-    A1, A2 = rho * a1, rho * a2
+    rho_ = _c(rho)
+    P0 = b1 * b1 + b2 * b2 + (s * rho_) ** 2
+    Pc, Ps = _c(2.0 * rho) * s * b2, _c(-2.0 * rho) * s * b1
+    A1, A2 = rho_ * a1, rho_ * a2
     th, cg, sg = _grid(grid)
     V = a0[..., None] + A1[..., None] * cg + A2[..., None] * sg - np.sqrt(np.maximum(
         fr["alpha_col"] * (P0[..., None] + Pc[..., None] * cg + Ps[..., None] * sg) + beta[..., None], gam[..., None]))
     t0 = th[V.argmax(axis=-1)]
-    h = 2.0 * np.pi / grid
+    h = _c(2.0 * np.pi / grid)
     lo, hi, t = t0 - h, t0 + h, t0
     N = t.shape[0]
     cut = split if split is not None and 0 < split < N else N
     starts = [0] + ([cut] if cut < N else [])  # the groups' first rows
-    act = np.ones(N, dtype=bool)  # the rows of the groups still iterating
-    going = [True] * len(starts)  # the same per group
+    going = [True] * len(starts)  # the groups still iterating
+    act = None  # the same per row, once a group has stopped
+    floor = _c(1e-200)
     for _ in range(iters):
         c, sn = np.cos(t), np.sin(t)
         P = P0 + Pc * c + Ps * sn
         dP = Ps * c - Pc * sn
         W = al * P + beta
         smooth = W > gam
-        F = np.sqrt(np.maximum(W, 1e-200))
-        F2, aldP = 2.0 * F, al * dP
-        dF = np.where(smooth, aldP / F2, 0.0)
-        ddF = np.where(smooth, al * (P0 - P) / F2 - aldP ** 2 / (4.0 * F ** 3), 0.0)
+        F = np.sqrt(np.maximum(W, floor))
+        F2, aldP = _2 * F, al * dP
+        dF = np.where(smooth, aldP / F2, _0)
+        ddF = np.where(smooth, al * (P0 - P) / F2 - aldP ** 2 / (_4 * np.power(F, _3)), _0)
         d1 = A2 * c - A1 * sn - dF
         d2 = -(A1 * c + A2 * sn) - ddF
-        up = d1 > 0
+        up = d1 > _0
         lo = np.where(up, t, lo)
         hi = np.where(up, hi, t)
-        neg = d2 < 0
-        newton = t - d1 / np.where(neg, d2, -1.0)
-        tn = np.where(neg & (newton >= lo) & (newton <= hi), newton, 0.5 * (lo + hi))
+        neg = d2 < _0
+        newton = t - d1 / np.where(neg, d2, _M1)
+        tn = np.where(neg & (newton >= lo) & (newton <= hi), newton, _HALF * (lo + hi))
         if len(starts) == 1:
             step = np.abs(tn - t).max()
             t = tn
@@ -227,16 +265,18 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
             continue
         # each group's largest step (the maximum of its rows' maxima: the same value as over its rows)
         steps = np.maximum.reduceat(np.abs(tn - t).max(axis=1), starts).tolist()
-        t = tn if all(going) else np.where(act[:, None], tn, t)  # (a stopped group's brackets move on, unused)
+        t = tn if act is None else np.where(act[:, None], tn, t)  # (a stopped group's brackets move on, unused)
         for gi, st in enumerate(steps):
             if going[gi] and st <= tol:
                 going[gi] = False
+                if act is None:
+                    act = np.ones(N, dtype=bool)
                 act[starts[gi]:(starts[gi + 1] if gi + 1 < len(starts) else N)] = False
         if not any(going):
             break
     # kinks: the apex x = J b / s of a hard contact projected on the circle; SFCl where
     # alpha P(theta) = gamma, P = P0 + R cos(theta - psi)
-    t_apex = np.arctan2(b1, -b2) + np.where(s < 0, np.pi, 0.0)
+    t_apex = np.arctan2(b1, -b2) + np.where(s < _0, _PI, _0)
     out = np.empty(t.shape + (4,))
     out[..., 0], out[..., 1] = t0, t
     if fr["any_sfcl"]:
@@ -252,6 +292,18 @@ def _circle_search(D: FaceData, C: np.ndarray, rho: float, grid: int, iters: int
     return out
 
 
+_SEVENS: dict[int, np.ndarray] = {}
+
+
+def _sevens(n: int) -> np.ndarray:
+    """``7 * arange(n)`` (read-only, formed once per ``n``): the first flat indices of ``n`` rows of 7."""
+    a = _SEVENS.get(n)
+    if a is None:
+        a = _SEVENS[n] = 7 * np.arange(n)
+        a.flags.writeable = False
+    return a
+
+
 def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int = 16, split: int | None = None):
     """g_i(u) = max over the disc ||x|| <= rho of zeta_i(u, x) for motions ``U`` (N, 6): the values
     (N, m) and the maximisers x (N, m, 2) (in-face offsets along the nominal (o_i, t_i)).  The
@@ -264,10 +316,11 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
         z = np.zeros((N, m))
         return values(D, C, z, z), np.zeros((N, m, 2))
     a0, a1, a2 = C[0], C[1], C[2]
+    rho_ = _c(rho)
     # the maximiser of the linear part on the circle: exact for frictionless contacts
     na = np.hypot(a1, a2)
-    pos = na > 0
-    r_na = np.where(pos, rho / np.where(pos, na, 1.0), 0.0)
+    pos = na > _0
+    r_na = np.where(pos, rho_ / np.where(pos, na, _1), _0)
     X = np.empty((N, m, 2))
     X1, X2 = X[..., 0], X[..., 1]
     np.multiply(a1, r_na, out=X1)
@@ -278,41 +331,43 @@ def margins(D: FaceData, U: np.ndarray, rho: float, grid: int = 48, iters: int =
         return G, X
     fr = D.fr
     Cf = C[:, :, f]
-    a0, a1, a2, b1, b2, s = Cf
-    al, se, sl, mu = fr["alpha"], fr["spin_e"], fr["spin_l"], fr["mu"]
+    a0, a1, a2, b1, b2, s = Cf[0], Cf[1], Cf[2], Cf[3], Cf[4], Cf[5]
+    se, sl, mu = fr["spin_e"], fr["spin_l"], fr["mu"]
     beta, gam = (se * s) ** 2, (sl * s) ** 2
 
     tc = _circle_search(D, C, rho, grid, iters, split=split, parts=(Cf, beta, gam))  # (N, mf, 4)
     # the unconstrained maximiser: y = b + s J x maximises L.y - F(|y|), L = J a / s
-    ok = np.abs(s) > 1e-300
-    ss = np.where(ok, s, 1.0)
+    ams = np.abs(s)
+    ok = ams > _TINY
+    ss = np.where(ok, s, _1)
     L1, L2 = -a2 / ss, a1 / ss
     nL = np.hypot(L1, L2)
     below = nL < mu
-    ams = np.abs(s)
-    tq = np.where(fr["sfce"], se * ams * nL / (mu * np.sqrt(np.maximum(mu * mu - nL * nL, 1e-300))), 0.0)
+    tq = np.where(fr["sfce"], se * ams * nL / (mu * np.sqrt(np.maximum(mu * mu - nL * nL, _TINY))), _0)
     tq = np.where(fr["sfcl"], sl * ams / mu, tq)
-    tq = np.where(below, tq, 0.0)
-    nLs = np.where(nL > 0, nL, 1.0)
+    tq = np.where(below, tq, _0)
+    nLs = np.where(nL > _0, nL, _1)
     v1, v2 = tq * L1 / nLs - b1, tq * L2 / nLs - b2
     xs1, xs2 = v2 / ss, -v1 / ss  # x = J^T (y - b) / s
-    inside = ok & below & (xs1 * xs1 + xs2 * xs2 <= rho * rho)
+    inside = ok & below & (xs1 * xs1 + xs2 * xs2 <= _c(rho * rho))
     # every candidate at once (N, mf, 7): the linear part's maximiser, the centre, the circle's
     # points, the unconstrained maximiser; the first best is kept
     K1 = np.empty(tc.shape[:-1] + (7,))
     K2 = np.empty_like(K1)
-    K1[..., 0], K2[..., 0] = X1[:, f], X2[:, f]
+    Xf = X[:, f]
+    K1[..., 0], K2[..., 0] = Xf[..., 0], Xf[..., 1]
     K1[..., 1] = K2[..., 1] = 0.0
-    np.multiply(rho, np.cos(tc), out=K1[..., 2:6])
-    np.multiply(rho, np.sin(tc), out=K2[..., 2:6])
-    K1[..., 6], K2[..., 6] = np.where(inside, xs1, 0.0), np.where(inside, xs2, 0.0)
+    np.multiply(rho_, np.cos(tc), out=K1[..., 2:6])
+    np.multiply(rho_, np.sin(tc), out=K2[..., 2:6])
+    K1[..., 6], K2[..., 6] = np.where(inside, xs1, _0), np.where(inside, xs2, _0)
     e1, e2 = b1[..., None] - s[..., None] * K2, b2[..., None] + s[..., None] * K1
     V = a0[..., None] + a1[..., None] * K1 + a2[..., None] * K2 - np.sqrt(np.maximum(
         fr["alpha_col"] * (e1 * e1 + e2 * e2) + beta[..., None], gam[..., None]))
-    j = V.argmax(axis=-1).ravel() + 7 * np.arange(V.size // 7)  # flat indices of the first best
+    j = V.argmax(axis=-1).ravel() + _sevens(V.size // 7)  # flat indices of the first best
     G[:, f] = V.reshape(-1)[j].reshape(s.shape)
-    X[:, f, 0] = K1.reshape(-1)[j].reshape(s.shape)
-    X[:, f, 1] = K2.reshape(-1)[j].reshape(s.shape)
+    Xf[..., 0] = K1.reshape(-1)[j].reshape(s.shape)
+    Xf[..., 1] = K2.reshape(-1)[j].reshape(s.shape)
+    X[:, f] = Xf
     return G, X
 
 
@@ -321,9 +376,17 @@ def margin_upper_bounds(D: FaceData, U: np.ndarray, rho: float) -> np.ndarray:
     (N, 6): each term maximised on its own, :math:`a_0 + \rho\|a\| - F(q_{min}, s)` with
     :math:`q_{min} = \max(0, \|b\| - |s|\rho) \le \|b + sJx\|` (``F`` is non-decreasing in ``q``).
     Exact for a frictionless contact; a few matrix operations for any number of motions."""
-    a0, a1, a2, b1, b2, s = coefficients(D, U)
-    qmin = np.maximum(np.hypot(b1, b2) - np.abs(s) * rho, 0.0)
-    F = np.sqrt(np.maximum(D.alpha * qmin * qmin + (D.spin_e * s) ** 2, (D.spin_l * s) ** 2))
+    C = coefficients(D, U)
+    a0, a1, a2 = C[0], C[1], C[2]
+    # F on the contacts with friction alone: on a frictionless one alpha = mu_s = 0 and F = +0 (sqrt(max(0 q^2
+    # + (0 s)^2, (0 s)^2)) of finite q, s), so the bound is a0 + rho |a| there, bit for bit
+    f = D.friction
+    F = np.zeros(a0.shape)
+    if len(f):
+        b1, b2, s = C[3][:, f], C[4][:, f], C[5][:, f]
+        fr = D.fr
+        qmin = np.maximum(np.hypot(b1, b2) - np.abs(s) * rho, 0.0)
+        F[:, f] = np.sqrt(np.maximum(fr["alpha"] * qmin * qmin + (fr["spin_e"] * s) ** 2, (fr["spin_l"] * s) ** 2))
     return a0 + rho * np.hypot(a1, a2) - F
 
 
@@ -345,20 +408,21 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     replace (the results are those of the einsum form bit for bit: the SQP's path is sensitive to
     rounding); the closed forms at an apex or kink are computed only where one occurs.
     """
-    R0, R1, R2, R3, R4, R5 = D.rows  # each (m, 6)
-    a0, a1, a2, b1, b2, s = coefficients(D, U, split)  # each (N, m)
+    R0, R1, R2, R3, R4, R5 = D.all_["rows"]  # each (m, 6)
+    C = coefficients(D, U, split)
+    a0, a1, a2, b1, b2, s = C[0], C[1], C[2], C[3], C[4], C[5]  # each (N, m)
     x1, x2 = X[..., 0], X[..., 1]
     e1, e2 = b1 - s * x2, b2 + s * x1
     q2 = e1 * e1 + e2 * e2
     beta = (D.spin_e * s) ** 2
     gam = (D.spin_l * s) ** 2
     cone = D.alpha * q2 + beta >= gam  # the friction-cone branch (else SFCl's spin branch, F = mu_s |s|)
-    sa = np.where(cone, np.sqrt(D.alpha), 0.0)
+    sa = np.where(cone, D.all_["sqrt_alpha"], _0)
     se = np.where(cone, D.spin_e, D.spin_l)
     z0, z1, z2 = sa * e1, sa * e2, se * s  # z = K u
     F = np.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
-    hasF = F > 0
-    invF = np.where(hasF, 1.0 / np.where(hasF, F, 1.0), 0.0)
+    hasF = F > _0
+    invF = np.where(hasF, _1 / np.where(hasF, F, _1), _0)
     h0, h1, h2 = z0 * invF, z1 * invF, z2 * invF  # z / |z|
     N, m = sa.shape
     K = np.empty((N, m, 3, 6))  # (N, m, 3, 6)
@@ -371,17 +435,19 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     # P z^ = 0: P K / |z| row by row, P = I - z^ z^T
     iF = invF[..., None]
     P01, P02, P12 = -(h0 * h1)[..., None], -(h0 * h2)[..., None], -(h1 * h2)[..., None]
-    P00, P11, P22 = (1.0 - h0 * h0)[..., None], (1.0 - h1 * h1)[..., None], (1.0 - h2 * h2)[..., None]
+    P00, P11, P22 = (_1 - h0 * h0)[..., None], (_1 - h1 * h1)[..., None], (_1 - h2 * h2)[..., None]
     PK0 = (P00 * K0 + P01 * K1 + P02 * K2) * iF
     PK1 = (P01 * K0 + P11 * K1 + P12 * K2) * iF
     PK2 = (P02 * K0 + P12 * K1 + P22 * K2) * iF
     f_uu = -(K0[..., :, None] * PK0[..., None, :] + K1[..., :, None] * PK1[..., None, :] + K2[..., :, None] * PK2[..., None, :])
-    scale_F = np.einsum("nmkj,nj->nm", np.abs(K), np.abs(U)) + 1e-300
-    at_apex = (sa > 0) & (F <= kink_rtol * scale_F)
-    tq, sp = np.sqrt(D.alpha * q2), D.spin_l * np.abs(s)
-    at_kink = (D.code == 3) & (np.abs(tq - sp) <= kink_rtol * (tq + sp + 1e-300))  # SFCl: both branches equal
+    scale_F = np.einsum("nmkj,nj->nm", np.abs(K), np.abs(U)) + _TINY
+    rtol = _c(kink_rtol)
+    at_apex = (sa > _0) & (F <= rtol * scale_F)
+    ams = np.abs(s)
+    tq, sp = np.sqrt(D.alpha * q2), D.spin_l * ams
+    at_kink = D.all_["sfcl"] & (np.abs(tq - sp) <= rtol * (tq + sp + _TINY))  # SFCl: both branches equal
     if rho == 0.0:
-        return grad, 0.5 * (f_uu + np.swapaxes(f_uu, -1, -2)), ~at_apex & ~at_kink
+        return grad, _HALF * (f_uu + np.swapaxes(f_uu, -1, -2)), ~at_apex & ~at_kink
     # x-chart: Z_x = d(Ku)/dx = sa s [[0, -1], [1, 0], [0, 0]]; P Z_x / |z| by columns, f_xx = -Z_x^T P Z_x / |z|
     ssa = sa * s
     f_x = np.empty((N, m, 2))
@@ -401,21 +467,21 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
                 out=f_ux[..., 0])
     np.subtract(R2 - (-(h0 * sa))[..., None] * R5, K0 * Q01[..., None] + K1 * Q11[..., None] + K2 * Q21[..., None],
                 out=f_ux[..., 1])
-    on_circle = x1 * x1 + x2 * x2 >= rho * rho * (1 - 1e-10)
+    on_circle = x1 * x1 + x2 * x2 >= _c(rho * rho * (1 - 1e-10))
     # the circle: chart theta, x' = v = J x, x'' = -x
     v = np.empty((N, m, 2))
     np.negative(x2, out=v[..., 0])
     v[..., 1] = x1
     f_tt = np.einsum("nmc,nmcd,nmd->nm", v, f_xx, v) - (f_x[..., 0] * x1 + f_x[..., 1] * x2)
     f_ut = f_ux[..., 0] * v[..., 0, None] + f_ux[..., 1] * x1[..., None]
-    sft = np.where(f_tt < 0, f_tt, -1.0)
+    sft = np.where(f_tt < _0, f_tt, _M1)
     hess = f_uu - f_ut[..., :, None] * f_ut[..., None, :] / sft[..., None, None]
     # inside: the 2 x 2 chart
     det = h11 * h22 - h12 * h21
-    nd = (h11 < 0) & (det > 0)
+    nd = (h11 < _0) & (det > _0)
     inside = ~on_circle
     if inside.any():
-        sdet = np.where(nd, det, 1.0)
+        sdet = np.where(nd, det, _1)
         inv = np.empty((N, m, 2, 2))
         np.divide(h22, sdet, out=inv[..., 0, 0])
         np.divide(-h12, sdet, out=inv[..., 0, 1])
@@ -424,13 +490,14 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
         h_in = f_uu - np.einsum("nmjc,nmcd,nmkd->nmjk", f_ux, inv, f_ux)
         hess = np.where(on_circle[..., None, None], hess, h_in)
     # a hard contact at its apex inside: g = a0 + (a2 b1 - a1 b2) / s
-    apex = at_apex & (D.code == 1) & inside
+    apex = at_apex & D.all_["hard"] & inside
     # SFCl at its kink inside the disc: the maximiser is x_a + (mu_s / mu) a / |a| on the kink circle
     # |x - x_a| = mu_s / mu about the apex x_a (the spin branch is linear inside it, the cone
     # branch falls faster than a^T x outside it when |a| < mu |s|), so
     # g = a0 + (a2 b1 - a1 b2) / s + (mu_s / mu) |a| - mu_s |s|, smooth where |a| > 0
     na = np.hypot(a1, a2)
-    kink_in = at_kink & inside & (na > 1e-12 * scale_F) & (np.abs(s) > 1e-12 * scale_F)
+    small = _c(1e-12) * scale_F
+    kink_in = at_kink & inside & (na > small) & (ams > small)
     if apex.any() or kink_in.any():
         s_safe = np.where(np.abs(s) > 0, s, 1.0)
         Nq = a2 * b1 - a1 * b2
@@ -445,7 +512,7 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
         grad = np.where(apex[..., None], g_apex, grad)
         hess = np.where(apex[..., None, None], h_apex, hess)
         if kink_in.any():
-            ratio = np.where(D.alpha > 0, D.spin_l / np.sqrt(np.where(D.alpha > 0, D.alpha, 1.0)), 0.0)
+            ratio = D.all_["kink_ratio"]
             ina = 1.0 / np.where(kink_in, na, 1.0)
             ga = a1[..., None] * R1 + a2[..., None] * R2  # grad of |a|^2 / 2
             g_kink = g_apex + (ratio * ina)[..., None] * ga - (D.spin_l * np.sign(s))[..., None] * R5
@@ -453,11 +520,11 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
             h_kink = h_apex + (ratio * ina)[..., None, None] * (RA - ga[..., :, None] * ga[..., None, :] * (ina * ina)[..., None, None])
             grad = np.where(kink_in[..., None], g_kink, grad)
             hess = np.where(kink_in[..., None, None], h_kink, hess)
-    smooth = np.where(on_circle, (f_tt < 0) & ~at_apex, nd | apex)
-    smooth &= ~(apex & (np.abs(s) <= 1e-12 * scale_F))
+    smooth = np.where(on_circle, (f_tt < _0) & ~at_apex, nd | apex)
+    smooth &= ~(apex & (ams <= small))
     # SFCl elsewhere at its kink (both branches of the max equal): not twice differentiable
     smooth = np.where(kink_in, True, smooth & ~at_kink)
-    return grad, 0.5 * (hess + np.swapaxes(hess, -1, -2)), smooth
+    return grad, _HALF * (hess + np.swapaxes(hess, -1, -2)), smooth
 
 
 # ----------------------------------------------------------------------------- the outer problem
@@ -483,24 +550,34 @@ class SQPResult:
 def _tangent_bases(U: np.ndarray) -> np.ndarray:
     """Orthonormal bases (N, 6, 5) of the complements of unit rows of ``U`` (N, 6) (Householder)."""
     N, w = U.shape
-    k = np.argmax(np.abs(U), axis=1)
+    k = np.abs(U).argmax(axis=1)
     rows = np.arange(N)
     V = U.copy()
-    V[rows, k] += np.where(U[rows, k] >= 0, 1.0, -1.0)
-    H = np.eye(w)[None] - V[:, :, None] * V[:, None, :] * (2.0 / (V * V).sum(axis=1))[:, None, None]
+    V[rows, k] += np.where(U[rows, k] >= _0, _1, _M1)
+    H = _eye(w)[None] - V[:, :, None] * V[:, None, :] * (_2 / (V * V).sum(axis=1))[:, None, None]
     keep = np.ones((N, w), dtype=bool)
     keep[rows, k] = False
     return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
 
 
 #: The LAPACK drivers behind numpy.linalg.solve / eigh / eigvalsh, called directly (the wrappers' argument
-#: checks cost more than the solves of these tiny systems): the same routines on the same arrays, so the
-#: same results bit for bit; a singular system or a failed eigensolver raises the floating-point
-#: "invalid" flag, which the wrappers turn into LinAlgError and :func:`_lapack` too.
+#: checks and error-state context cost more than the solves of these tiny systems): the same routines on the
+#: same arrays, so the same results bit for bit; a singular system or a failed eigensolver raises the
+#: floating-point "invalid" flag, which the wrappers turn into LinAlgError and :func:`_lapack` too.  The
+#: error state "raise on invalid" is set through numpy's context variable with a state made once (the
+#: drivers clear the other flags when they succeed, so only "invalid" matters); without these private
+#: modules, through ``np.errstate``.
 try:
     from numpy.linalg import _umath_linalg as _LAPACK
 except ImportError:  # pragma: no cover - a numpy without the module: the public wrappers
     _LAPACK = None
+try:
+    from numpy._core._ufunc_config import _extobj_contextvar as _ERRSTATE
+    from numpy._core.umath import _make_extobj
+
+    _RAISE_INVALID = _make_extobj(invalid="raise", over="ignore", divide="ignore", under="ignore")
+except (ImportError, TypeError):  # pragma: no cover - another numpy: np.errstate
+    _ERRSTATE = None
 
 
 def _lapack(name: str, *args):
@@ -508,8 +585,14 @@ def _lapack(name: str, *args):
     (LinAlgError where it raises one)."""
     sig = "d->dd" if name == "eigh_lo" else ("d->d" if name == "eigvalsh_lo" else "dd->d")
     try:
-        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
+        if _ERRSTATE is None:
+            with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
+                return getattr(_LAPACK, name)(*args, signature=sig)
+        token = _ERRSTATE.set(_RAISE_INVALID)
+        try:
             return getattr(_LAPACK, name)(*args, signature=sig)
+        finally:
+            _ERRSTATE.reset(token)
     except FloatingPointError:
         raise np.linalg.LinAlgError("Singular matrix" if name == "solve" else "Eigenvalues did not converge") from None
 
@@ -567,7 +650,7 @@ class _SupportSystems:
         Wk[...] = W
         np.multiply(We[:, :, None], We[:, None, :], out=self.mask)
         np.multiply(self.Kb, self.mask, out=M)
-        self.diag += 1.0 - Wk  # the identity off the support
+        self.diag += _1 - Wk  # the identity off the support
         np.multiply(self.ng, Wk, out=self.rhs_k)
         sol = _solve(M, self.rhs, self.split)[..., 0]  # a singular support: least squares
         return sol[:, :k], sol[:, k]
@@ -580,17 +663,18 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     (lambda (N, k), tau (N,)), with :math:`\tau` the common value of :math:`g + K\lambda` on the support."""
     N, k = g.shape
     rows = np.arange(N)
-    idx = np.arange(k)
     Kr = Kq.copy()
-    Kr[:, idx, idx] += 1e-13 * np.maximum(np.max(np.diagonal(Kq, axis1=1, axis2=2), axis=1), 1e-300)[:, None]
+    # (the diagonal as a strided view: the same sums as through its indices)
+    Kr.reshape(N, -1)[:, ::k + 1] += _c(1e-13) * np.maximum(np.diagonal(Kq, axis1=1, axis2=2).max(axis=1), _TINY)[:, None]
     Kb = np.zeros((N, k + 1, k + 1))  # bordered: [[Kr, -1], [1, 0]]
     Kb[:, :k, :k] = Kr
     Kb[:, :k, k] = -1.0
     Kb[:, k, :k] = 1.0
     ng = -g
     kkt = _SupportSystems(ng, Kb, split)
-    thr = -tol * np.maximum(np.max(np.abs(g), axis=1), 1e-300)
-    vmin = np.argmin(g, axis=1)
+    ntol = _c(-tol)
+    thr = ntol * np.maximum(np.abs(g).max(axis=1), _TINY)
+    vmin = g.argmin(axis=1)
     W = guess & True
     empty = ~W.any(axis=1)
     W[rows[empty], vmin[empty]] = True
@@ -598,48 +682,49 @@ def _simplex_qp(g: np.ndarray, Kq: np.ndarray, guess: np.ndarray, tol: float = 1
     # feasible (a single index always is); ``cand`` is always the solution on the current ``W``
     for _ in range(k):
         cand, tau = kkt(W)
-        bad = np.where(W, cand, np.inf)
-        jn = np.argmin(bad, axis=1)
-        neg = bad[rows, jn] < -tol
-        if not neg.any():
+        bad = np.where(W, cand, _INF)
+        jn = bad.argmin(axis=1)
+        neg = bad[rows, jn] < ntol
+        if not np.logical_or.reduce(neg):
             break
         W[rows[neg], jn[neg]] = False
         empty = ~W.any(axis=1)
         W[rows[empty], vmin[empty]] = True
     else:
         cand, tau = kkt(W)
-    lam = np.where(W, np.maximum(cand, 0.0), 0.0)
+    lam = np.where(W, np.maximum(cand, _0), _0)
     live = np.ones(N, dtype=bool)  # not done
     tau_f = np.zeros(N)
     for step in range(4 * k + 4):
         if step:
             cand, tau = kkt(W)
-        okW = (~W | (cand >= -tol)).all(axis=1) & live
-        lam = np.where(okW[:, None], np.maximum(cand, 0.0), lam)
+        okW = (~W | (cand >= ntol)).all(axis=1) & live
+        lam = np.where(okW[:, None], np.maximum(cand, _0), lam)
         mult = g + np.einsum("nij,nj->ni", Kr, lam) - tau[:, None]
         mult[W] = np.inf
-        j = np.argmin(mult, axis=1)
+        j = mult.argmin(axis=1)
         opt = okW & (mult[rows, j] >= thr)
         tau_f = np.where(opt, tau, tau_f)
-        live &= ~opt
-        W[rows, j] |= okW & ~opt  # add the most negative multiplier
+        nopt = ~opt
+        live &= nopt
+        W[rows, j] |= okW & nopt  # add the most negative multiplier
         # not feasible on W: move towards its solution until a component reaches 0, drop it
         back = live & ~okW
-        if back.any():
+        if np.logical_or.reduce(back):
             dlt = cand - lam
-            neg = W & (dlt < 0)
-            steps = np.where(neg, lam / np.where(neg, -dlt, 1.0), np.inf)
-            j2 = np.argmin(steps, axis=1)
-            a = np.minimum(steps[rows, j2], 1.0)
-            moved = np.maximum(lam + a[:, None] * dlt, 0.0)
+            neg = W & (dlt < _0)
+            steps = np.where(neg, lam / np.where(neg, -dlt, _1), _INF)
+            j2 = steps.argmin(axis=1)
+            a = np.minimum(steps[rows, j2], _1)
+            moved = np.maximum(lam + a[:, None] * dlt, _0)
             moved[rows, j2] = 0.0
             lam = np.where(back[:, None], moved, lam)
             W[rows[back], j2[back]] = False
-        if not live.any():
+        if not np.logical_or.reduce(live):
             break
     tau_f = np.where(live, tau, tau_f)
-    lam = np.where(W, lam, 0.0)
-    return lam / np.maximum(lam.sum(axis=1), 1e-300)[:, None], tau_f
+    lam = np.where(W, lam, _0)
+    return lam / np.maximum(lam.sum(axis=1), _TINY)[:, None], tau_f
 
 
 def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray, scale: float):
@@ -648,19 +733,31 @@ def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray,
     the step when the active set ``on`` is right: only the curvature along the active manifold matters),
     then shifted to be positive definite (the trust radius of :func:`sqp` limits the steps)."""
     Wl = np.einsum("nk,nkac->nac", w, Wi)
-    Bm = -0.5 * (Wl + np.swapaxes(Wl, 1, 2))
-    wt = np.where(on, w, 0.0)
-    wt = wt / np.maximum(wt.sum(axis=1, keepdims=True), 1e-300)
+    Bm = _c(-0.5) * (Wl + np.swapaxes(Wl, 1, 2))
+    wt = np.where(on, w, _0)
+    wt = wt / np.maximum(wt.sum(axis=1, keepdims=True), _TINY)
     pbar = np.einsum("nk,nka->na", wt, p)
     Dv = (p - pbar[:, None]) * on[..., None]
     ev, evec = _eigh(np.einsum("nka,nkb->nab", Dv, Dv))
-    span = (ev > 1e-20 * np.maximum(ev[:, -1:], 1e-300)) & (ev > 0)
+    span = (ev > _c(1e-20) * np.maximum(ev[:, -1:], _TINY)) & (ev > _0)
     YY = np.einsum("nai,ni,nbi->nab", evec, span.astype(float), evec)
-    sig = 2.0 * np.sqrt((Bm * Bm).sum(axis=(1, 2))) + 1e-8 * scale  # >= twice the spectral norm
+    sig = _2 * np.sqrt((Bm * Bm).sum(axis=(1, 2))) + _c(1e-8 * scale)  # >= twice the spectral norm
     Bm = Bm + sig[:, None, None] * YY
     emin = _eigvalsh(Bm)[:, 0]
-    shift = np.where(emin <= 0, 1e-10 * scale - emin, 0.0)
-    return Bm + shift[:, None, None] * np.eye(Bm.shape[-1])
+    shift = np.where(emin <= _0, _c(1e-10 * scale) - emin, _0)
+    return Bm + shift[:, None, None] * _eye(Bm.shape[-1])
+
+
+_UPPER: dict[int, np.ndarray] = {}
+
+
+def _upper(n: int) -> np.ndarray:
+    """The boolean (n, n) mask of the entries above the diagonal (``np.triu(ones, 1)``; formed once per ``n``)."""
+    a = _UPPER.get(n)
+    if a is None:
+        a = _UPPER[n] = np.triu(np.ones((n, n), dtype=bool), 1)
+        a.flags.writeable = False
+    return a
 
 
 def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int = 60, max_active: int = 8,
@@ -693,55 +790,57 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     val = G.min(axis=1)
     k = min(m, max_active)
     lam = np.zeros((N, m))
-    lam[np.arange(N), np.argmin(G, axis=1)] = 1.0
+    lam[np.arange(N), G.argmin(axis=1)] = 1.0
     radius = np.full(N, np.inf)
     live = np.ones(N, dtype=bool)
     conv = np.zeros(N, dtype=bool)
     gave_up = np.zeros(N, dtype=bool)
     stalled = np.zeros(N, dtype=bool)
     iters = np.zeros(N, dtype=int)
-    eye5 = np.eye(5)
+    eye5 = _eye(5)
     fails = np.zeros(N, dtype=int)
     spare = np.arange(N) >= first
     hist = np.empty((N, max_iter + 1))  # the value after each iteration
     hist[:, 0] = val
     for it in range(max_iter):
-        if first < N and not live[:first].any():
+        if first < N and not _any(live[:first]):
             # the others done: a spare goes on only while above all of them (it runs in their calls)
-            trail = live & spare & (val <= np.max(val[:first]))
+            trail = live & spare & (val <= val[:first].max())
             live[trail] = False
             gave_up[trail] = True
-        idx = np.flatnonzero(live)
+        idx = live.nonzero()[0]
         if len(idx) == 0:
             break
         n = len(idx)
         rows = np.arange(n)[:, None]
         u, g, v0 = U[idx], G[idx], val[idx]
-        ns = int(np.sum(idx < first))  # the non-spare rows of this iteration (they come first)
+        ns = int((idx < first).sum())  # the non-spare rows of this iteration (they come first)
         grad, hess, smooth = margin_derivatives(D, u, X[idx], rho, split=ns)
         Q = _tangent_bases(u)
-        sel = np.argsort(g, axis=1)[:, :k]
+        sel = g.argsort(axis=1)[:, :k]
         gs, ls, sm = g[rows, sel], lam[idx][rows, sel], smooth[rows, sel]
         grs = grad[rows, sel]
         p = np.einsum("nkj,nja->nka", grs, Q)
         Wi = np.einsum("nja,nkjb,nbc->nkac", Q, hess[rows, sel], Q) - np.einsum("nkj,nj->nk", grs, u)[..., None, None] * eye5
         fin = np.isfinite(Wi).all(axis=(2, 3))
-        Wi = np.where((sm & fin)[..., None, None], Wi, 0.0)
+        Wi = np.where((sm & fin)[..., None, None], Wi, _0)
         bad = ~np.isfinite(p).all(axis=(1, 2)) | ~np.isfinite(gs).all(axis=1)
-        if bad.any():  # non-finite derivatives (a degenerate point): handed to the fallback
+        anybad = _any(bad)
+        if anybad:  # non-finite derivatives (a degenerate point): handed to the fallback
             live[idx[bad]] = False
             p = np.where(bad[:, None, None], 0.0, p)
             gs = np.where(bad[:, None], 0.0, gs)
         # the subproblem with the Lagrangian Hessian at the current multipliers ls (those of the
         # last accepted step's subproblem, or of a failed one: see the update below)
-        B = _model_hessian(Wi, p, ls * sm, ls > 1e-9, scale)
+        lon = ls > _c(1e-9)
+        B = _model_hessian(Wi, p, ls * sm, lon, scale)
         # (a shift lost to rounding, a huge Hessian: least squares)
         BinvP = _solve(B, np.swapaxes(p, 1, 2), ns)  # (n, 5, k)
         Kq = p @ BinvP
-        lq, tau = _simplex_qp(gs, 0.5 * (Kq + np.swapaxes(Kq, 1, 2)), ls > 1e-9, split=ns)
+        lq, tau = _simplex_qp(gs, _HALF * (Kq + np.swapaxes(Kq, 1, 2)), lon, split=ns)
         d = np.einsum("nak,nk->na", BinvP, lq)
-        pred = tau - 0.5 * np.einsum("na,nab,nb->n", d, B, d) - v0
-        if bad.any():
+        pred = tau - _HALF * np.einsum("na,nab,nb->n", d, B, d) - v0
+        if anybad:
             pred = np.where(bad, 0.0, pred)
             d = np.where(bad[:, None], 0.0, d)
         # converged: no predicted gain; or the steps failed down to a tiny radius with a gain predicted
@@ -752,23 +851,23 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         # stationary (seeded grasp 36 at rho 0.5: 2-4 of every 24 random starts, from whose ends the
         # joint solver rose by 0.3-0.85, KKT residuals ~1 x scale) and lowered the bar for abandoning
         # the other starts.
-        sane = pred >= -1e-9 * scale
-        stop = sane & ((pred <= tol * scale) | (_norms(d, axis=1) <= 1e-13) |
-                       ((radius[idx] < 1e-12) & (pred <= 1e-12 * scale)))
-        if stop.any():
-            ok = np.all(sm | (lq <= 1e-12), axis=1) & ~bad
+        sane = pred >= _c(-1e-9 * scale)
+        stop = sane & ((pred <= _c(tol * scale)) | (_norms(d, axis=1) <= _c(1e-13)) |
+                       ((radius[idx] < _c(1e-12)) & (pred <= _c(1e-12 * scale))))
+        if _any(stop):
+            ok = (sm | (lq <= _c(1e-12))).all(axis=1) & ~bad
             conv[idx[stop]] = ok[stop]
             live[idx[stop]] = False
-        if conv.any():
+        if _any(conv):
             # cannot catch up with the best converged start within the iteration budget, at the
             # predicted gain or at the recent rate of progress, with a margin of ``hopeless``
             left = max_iter - it
             rate = (v0 - hist[idx, max(it - 3, 0)]) / max(min(it, 3), 1) if it >= 3 else np.full(len(idx), np.inf)
-            by_model = hopeless * max_iter * np.maximum(pred, 0.0)
-            reach = np.minimum(by_model, hopeless * left * np.maximum(rate, 0.0))
+            by_model = _c(hopeless * max_iter) * np.maximum(pred, _0)
+            reach = np.minimum(by_model, _c(hopeless * left) * np.maximum(rate, _0))
             # (the others against the others' converged starts alone, the spares against all)
             cp = conv & ~spare
-            behind = np.where(spare[idx], np.max(val[conv]), np.max(val[cp], initial=-np.inf)) - v0
+            behind = np.where(spare[idx], val[conv].max(), val[cp].max(initial=-np.inf)) - v0
             far = ~stop & (behind > reach)
             # dropped by its rate of progress alone, while its model predicts enough gain to catch up:
             # the model is wrong there (a non-smooth point), which says nothing of the basin
@@ -777,22 +876,22 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
             live[idx[far]] = False
             stop = stop | far
         go = ~stop
-        if not go.any():
+        if not _any(go):
             break
         gi = idx[go]
         iters[gi] += 1
         # the step, shortened to the trust radius; its predicted gain on the model
         nd = _norms(d[go], axis=1)
-        alpha = np.minimum(1.0, radius[gi] / np.maximum(nd, 1e-300))
+        alpha = np.minimum(_1, radius[gi] / np.maximum(nd, _TINY))
         ds = d[go] * alpha[:, None]
-        pr = np.min(gs[go] + np.einsum("nka,na->nk", p[go], ds), axis=1) - 0.5 * np.einsum("na,nab,nb->n", ds, B[go], ds) - v0[go]
+        pr = (gs[go] + np.einsum("nka,na->nk", p[go], ds)).min(axis=1) - _HALF * np.einsum("na,nab,nb->n", ds, B[go], ds) - v0[go]
         un = u[go] + np.einsum("nab,nb->na", Q[go], ds)
         un /= _norms(un, axis=1, keepdims=True)
-        Gn, Xn = margins(D, un, rho, grid, split=int(np.sum(gi < first)))
+        Gn, Xn = margins(D, un, rho, grid, split=int((gi < first).sum()))
         vn = Gn.min(axis=1)
         gain = vn - v0[go]
-        take = gain > 0.0
-        good = take & (gain >= 0.1 * pr)
+        take = gain > _0
+        good = take & (gain >= _c(0.1) * pr)
         t = gi[take]
         U[t], G[t], X[t], val[t] = un[take], Gn[take], Xn[take], vn[take]
         # the multipliers of the model: those of the last good step's subproblem, or, after a second
@@ -808,30 +907,31 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         sg = sel[go][upd]
         lam[lg[:, None], sg] = lq[go][upd]
         # trust radius: a quarter of a failed step; doubled after a good step that it limited
-        rd = np.where(good, np.where((gain >= 0.75 * pr) & (alpha < 1.0), 2.0 * radius[gi], radius[gi]), 0.25 * nd * alpha)
+        rad = radius[gi]
+        rd = np.where(good, np.where((gain >= _c(0.75) * pr) & (alpha < _1), _2 * rad, rad), _c(0.25) * nd * alpha)
         radius[gi] = rd
-        live[gi[rd < 1e-16]] = False
+        live[gi[rd < _c(1e-16)]] = False
         hist[:, it + 1] = val
         # starts that met (each other, or a converged end point): keep the first
-        li = np.flatnonzero(live & ~spare)
+        li = (live & ~spare).nonzero()[0]
         if len(li) > 1:
             dd = _norms(U[li][:, None] - U[li][None], axis=2)
-            dup = np.triu(dd < 1e-9, 1).any(axis=0)
+            dup = ((dd < _c(1e-9)) & _upper(len(li))).any(axis=0)  # (np.triu(., 1) as a mask)
             live[li[dup]] = False
             gave_up[li[dup]] = True
-        li = np.flatnonzero(live & ~spare)
+        li = (live & ~spare).nonzero()[0]
         if len(li) and (conv & ~spare).any():
-            near = np.any(_norms(U[li][:, None] - U[conv & ~spare][None], axis=2) < meet, axis=1)
+            near = (_norms(U[li][:, None] - U[conv & ~spare][None], axis=2) < meet).any(axis=1)
             live[li[near]] = False
             gave_up[li[near]] = True
-        si = np.flatnonzero(live & spare)
+        si = (live & spare).nonzero()[0]
         if len(si):  # a spare within merge of another start's point at least as high: a basin searched already
             d = _norms(U[si][:, None] - U[None], axis=2)
             higher = (val[None, :] > val[si][:, None]) | ((val[None, :] == val[si][:, None]) &
                                                           (np.arange(N)[None, :] < si[:, None]))
             close = ((d < merge) & higher).any(axis=1)
             if conv.any():
-                close |= np.any(_norms(U[si][:, None] - U[conv][None], axis=2) < meet, axis=1)
+                close |= (_norms(U[si][:, None] - U[conv][None], axis=2) < meet).any(axis=1)
             live[si[close]] = False
             gave_up[si[close]] = True
     return SQPResult(U, val, G, X, conv, iters, gave_up, stalled)

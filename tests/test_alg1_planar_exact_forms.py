@@ -1,8 +1,10 @@
 """The cheaper forms of the planar SQP's (graspkit._alg1_planar.sqp) linear algebra and inner loops equal
 their reference forms bit for bit (and in the sign of every zero): the LAPACK drivers called directly
 against numpy.linalg's wrappers, the norms against numpy.linalg.norm, the simplex QP's support systems
-formed in buffers against forming them anew at every step, and each rewritten function against a copy of its
-former form kept here (no timing here; bench/bench_alg1_planar_warm.py)."""
+formed in buffers against forming them anew at every step, and the inner maxima, their derivatives, the
+simplex QP, the model Hessian and the SQP itself against the frozen copy of the module before these forms
+(tests/_alg1_planar_reference.py), on random inputs and on the wedge and seeded grasps (no timing here;
+bench/bench_alg1_planar_warm.py)."""
 
 from __future__ import annotations
 
@@ -11,12 +13,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import importlib.util
+
 import graspkit._alg1_planar as fa
 from graspkit import robustness
 from graspkit.spec import load_grasp_file
 from graspkit.testing import seeded_planar_face_grasp
 
 WEDGE = Path(__file__).resolve().parents[1] / "examples" / "wedge.yaml"
+_SPEC = importlib.util.spec_from_file_location("_alg1_planar_reference", Path(__file__).with_name("_alg1_planar_reference.py"))
+ref = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(ref)
 
 
 def _same(x, y):
@@ -81,6 +88,22 @@ def test_lapack_drivers_equal_the_numpy_wrappers():
         w0, v0 = np.linalg.eigh(S)
         assert _same(w, w0) and _same(v, v0)
         assert _same(fa._eigvalsh(S), np.linalg.eigvalsh(S))
+
+
+def test_lapack_drivers_through_np_errstate_too(monkeypatch):
+    """Without numpy's private error-state variable, the drivers run under ``np.errstate``: the same."""
+    rng = np.random.default_rng(9)
+    M = rng.standard_normal((5, 4, 4))
+    R = rng.standard_normal((5, 4, 3))
+    S = _spd(rng, 5, 4)
+    fast = (fa._solve(M, R), fa._eigh(S), fa._eigvalsh(S))
+    monkeypatch.setattr(fa, "_ERRSTATE", None)
+    assert _same(fa._solve(M, R), fast[0]) and _same(fa._eigvalsh(S), fast[2])
+    assert all(_same(a, b) for a, b in zip(fa._eigh(S), fast[1]))
+    M[2, 3] = 0.0  # singular
+    with pytest.raises(np.linalg.LinAlgError):
+        fa._lapack("solve", M, R)
+    assert np.geterr()["invalid"] == "warn"  # the error state restored
 
 
 def test_singular_systems_fall_back_as_before():
@@ -152,13 +175,13 @@ def test_support_systems_with_a_singular_support():
             assert _same(lam, lam0) and _same(tau, tau0)
 
 
-# ----------------------------------------------------------------------------- the SQP end to end
+# ----------------------------------------------------------------------------- against the frozen module
 
 
 @pytest.fixture(scope="module")
 def problems():
     out = []
-    for k, g in [(None, load_grasp_file(str(WEDGE)))] + [(k, seeded_planar_face_grasp(k)) for k in range(12)]:
+    for k, g in [(None, load_grasp_file(str(WEDGE)))] + [(k, seeded_planar_face_grasp(k)) for k in range(16)]:
         try:
             grasp, regs = robustness._resolve(g, None)
             P = robustness._problem(grasp, regs, 1.0)
@@ -166,19 +189,61 @@ def problems():
             continue
         if not P.curved:
             out.append(P)
+    codes = np.concatenate([robustness._face_data(P).code for P in out])
+    assert {0, 1, 2, 3} <= set(codes.tolist())  # every contact model met
     return out
 
 
-def test_sqp_equals_the_former_support_systems(problems, monkeypatch):
+def _motions(rng, n):
+    U = rng.standard_normal((n, 6))
+    return U / np.linalg.norm(U, axis=1, keepdims=True)
+
+
+def test_margins_and_derivatives_equal_the_frozen_forms(problems):
+    rng = np.random.default_rng(7)
+    for P in problems:
+        D = robustness._face_data(P)
+        for rho in (0.0, 0.3, 1.5, 4.0):
+            for n, split, grid, iters in ((9, 6, 48, 16), (64, None, 16, 3), (3, 2, 48, 16), (1, 0, 48, 16)):
+                U = _motions(rng, n)
+                G, X = fa.margins(D, U, rho, grid, iters, split=split)
+                G0, X0 = ref.margins(D, U, rho, grid, iters, split=split)
+                assert _same(G, G0) and _same(X, X0)
+                for a, b in zip(fa.margin_derivatives(D, U, X, rho, split=split),
+                                ref.margin_derivatives(D, U, X0, rho, split=split)):
+                    assert _same(a, b)
+                Xr = X * rng.random(X.shape[:-1] + (1,))  # points inside the disc too
+                for a, b in zip(fa.margin_derivatives(D, U, Xr, rho, split=split),
+                                ref.margin_derivatives(D, U, Xr, rho, split=split)):
+                    assert _same(a, b)
+            assert _same(fa.margin_upper_bounds(D, U, rho), ref.margin_upper_bounds(D, U, rho))
+
+
+def test_simplex_qp_and_model_hessian_equal_the_frozen_forms():
+    rng = np.random.default_rng(8)
+    for g, K, guess, split in _qp_cases(rng):
+        for a, b in zip(fa._simplex_qp(g, K, guess, split=split), ref._simplex_qp(g, K, guess, split=split)):
+            assert _same(a, b)
+    for c in range(200):
+        n, k = int(rng.integers(1, 10)), int(rng.integers(1, 9))
+        Wi = rng.standard_normal((n, k, 5, 5))
+        p = rng.standard_normal((n, k, 5))
+        if c % 4 == 0:
+            p[:, 1:] = p[:, :1]  # one active gradient: an empty span
+        w = rng.random((n, k)) * (rng.random((n, k)) < 0.6)
+        assert _same(fa._model_hessian(Wi, p, w, w > 1e-9, 10.0), ref._model_hessian(Wi, p, w, w > 1e-9, 10.0))
+        U = _motions(rng, n)
+        Q, Q0 = fa._tangent_bases(U), ref._tangent_bases(U)
+        assert _same(Q, Q0) and Q.strides == Q0.strides  # (the layout: einsum sums by the strides)
+
+
+def test_sqp_equals_the_frozen_sqp(problems):
     rng = np.random.default_rng(6)
-    runs = []
     for P in problems:
         D = robustness._face_data(P)
         U0 = rng.standard_normal((9, 6))
         for rho in (0.5, 2.5):
-            runs.append((D, U0, rho, P.scale, fa.sqp(D, U0, rho, P.scale, meet=0.1, spare_from=6, merge=0.1)))
-    monkeypatch.setattr(fa, "_SupportSystems", _EverySupport)
-    for D, U0, rho, scale, r in runs:
-        r0 = fa.sqp(D, U0, rho, scale, meet=0.1, spare_from=6, merge=0.1)
-        for f in ("u", "value", "g", "x", "converged", "iterations", "abandoned", "stalled"):
-            assert _same(getattr(r, f), getattr(r0, f)), f
+            r = fa.sqp(D, U0, rho, P.scale, meet=0.1, spare_from=6, merge=0.1)
+            r0 = ref.sqp(D, U0, rho, P.scale, meet=0.1, spare_from=6, merge=0.1)
+            for f in ("u", "value", "g", "x", "converged", "iterations", "abandoned", "stalled"):
+                assert _same(getattr(r, f), getattr(r0, f)), f
