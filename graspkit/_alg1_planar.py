@@ -547,6 +547,18 @@ class SQPResult:
     stalled: np.ndarray  # abandoned at its rate of progress though its predicted gain could catch up
 
 
+_OTHERS: dict[int, np.ndarray] = {}
+
+
+def _others(w: int) -> np.ndarray:
+    """``_others(w)[k]``: the indices 0..w-1 other than k, for each k (formed once per ``w``)."""
+    a = _OTHERS.get(w)
+    if a is None:
+        a = _OTHERS[w] = np.array([[c for c in range(w) if c != k] for k in range(w)], dtype=np.intp)
+        a.flags.writeable = False
+    return a
+
+
 def _tangent_bases(U: np.ndarray) -> np.ndarray:
     """Orthonormal bases (N, 6, 5) of the complements of unit rows of ``U`` (N, 6) (Householder)."""
     N, w = U.shape
@@ -555,9 +567,10 @@ def _tangent_bases(U: np.ndarray) -> np.ndarray:
     V = U.copy()
     V[rows, k] += np.where(U[rows, k] >= _0, _1, _M1)
     H = _eye(w)[None] - V[:, :, None] * V[:, None, :] * (_2 / (V * V).sum(axis=1))[:, None, None]
-    keep = np.ones((N, w), dtype=bool)
-    keep[rows, k] = False
-    return H.transpose(0, 2, 1)[keep].reshape(N, w - 1, w).transpose(0, 2, 1)
+    # the columns other than k, as the rows other than k (H is symmetric bit for bit: V_i V_j = V_j V_i)
+    # gathered into a contiguous (N, 5, 6) array and transposed, the layout of the former boolean mask of
+    # H^T (the einsums of sqp sum in an order that depends on the operands' strides)
+    return H[rows[:, None], _others(w)[k]].transpose(0, 2, 1)
 
 
 #: The LAPACK drivers behind numpy.linalg.solve / eigh / eigvalsh, called directly (the wrappers' argument
@@ -741,7 +754,9 @@ def _model_hessian(Wi: np.ndarray, p: np.ndarray, w: np.ndarray, on: np.ndarray,
     ev, evec = _eigh(np.einsum("nka,nkb->nab", Dv, Dv))
     span = (ev > _c(1e-20) * np.maximum(ev[:, -1:], _TINY)) & (ev > _0)
     YY = np.einsum("nai,ni,nbi->nab", evec, span.astype(float), evec)
-    sig = _2 * np.sqrt((Bm * Bm).sum(axis=(1, 2))) + _c(1e-8 * scale)  # >= twice the spectral norm
+    n = len(Bm)
+    # (the sum over the two trailing axes of a contiguous array as over one: the same pairwise sum)
+    sig = _2 * np.sqrt((Bm * Bm).reshape(n, -1).sum(axis=1)) + _c(1e-8 * scale)  # >= twice the spectral norm
     Bm = Bm + sig[:, None, None] * YY
     emin = _eigvalsh(Bm)[:, 0]
     shift = np.where(emin <= _0, _c(1e-10 * scale) - emin, _0)
@@ -822,9 +837,9 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         grs = grad[rows, sel]
         p = np.einsum("nkj,nja->nka", grs, Q)
         Wi = np.einsum("nja,nkjb,nbc->nkac", Q, hess[rows, sel], Q) - np.einsum("nkj,nj->nk", grs, u)[..., None, None] * eye5
-        fin = np.isfinite(Wi).all(axis=(2, 3))
+        fin = np.isfinite(Wi).reshape(n, k, -1).all(axis=2)
         Wi = np.where((sm & fin)[..., None, None], Wi, _0)
-        bad = ~np.isfinite(p).all(axis=(1, 2)) | ~np.isfinite(gs).all(axis=1)
+        bad = ~np.isfinite(p).reshape(n, -1).all(axis=1) | ~np.isfinite(gs).all(axis=1)
         anybad = _any(bad)
         if anybad:  # non-finite derivatives (a degenerate point): handed to the fallback
             live[idx[bad]] = False
