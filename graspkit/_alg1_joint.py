@@ -50,6 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._alg1_planar import _eigh, _eye
 from ._barrier import _tangent_basis
 
 __all__ = ["JointData", "JointResult", "barrier_parameter", "joint_data", "joint_maximize", "joint_maximize_many"]
@@ -142,7 +143,10 @@ def joint_data(r0, n, o, t, code, mu, mu_s) -> JointData:
 def _slacks(D: JointData, u, X, t):
     """Per row: x~ (J, 3), the normal row applied to x~ (J, 6), w = d_n - t, the cone row applied to x~
     (J, 3, 6), v (J, 3) and the barrier argument s = w^2 - |v|^2 (cone) or w."""
-    xt = np.concatenate([np.ones((D.m, 1)), X], axis=1)[D.contact]
+    xt1 = np.empty((D.m, 3))  # [1, x_i] per contact (the former concatenation, formed in place)
+    xt1[:, 0] = 1.0
+    xt1[:, 1:] = X
+    xt = xt1[D.contact]
     nx = np.einsum("jab,jb->ja", D.normal, xt)
     w = nx @ u - t
     vx = np.einsum("jkab,jb->jka", D.cone, xt)
@@ -198,6 +202,17 @@ def _row_derivatives(D: JointData, u, X, t, slacks=None):
 
 _I2R = np.array([[0, 0], [1, 1]])  # row and column offsets within a 2 x 2 block
 _I2C = _I2R.T
+_BLOCKS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _blocks(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The row and column indices (m, 2, 2) of the offsets' 2 x 2 diagonal blocks in the ambient Hessian
+    (formed once per ``m``)."""
+    b = _BLOCKS.get(m)
+    if b is None:
+        blk = 6 + 2 * np.arange(m)[:, None, None]
+        b = _BLOCKS[m] = (blk + _I2R, blk + _I2C)
+    return b
 
 
 def _barrier_derivatives(D: JointData, u, X, t, tau, rho2, slacks=None):
@@ -225,9 +240,9 @@ def _barrier_derivatives(D: JointData, u, X, t, tau, rho2, slacks=None):
     gq = -2 * X / q[:, None]
     grad[xs] += tau * gq.ravel()
     hxx = np.einsum("ij,jab->iab", E, Hloc[:, 6:8, 6:8])
-    hxx += tau * (-2 * np.eye(2)[None] / q[:, None, None] - gq[:, :, None] * gq[:, None, :])
-    blk = 6 + 2 * np.arange(m)[:, None, None]  # the 2 x 2 diagonal blocks of the offsets
-    hess[blk + _I2R, blk + _I2C] = hxx
+    hxx += tau * (-2 * _eye(2)[None] / q[:, None, None] - gq[:, :, None] * gq[:, None, :])
+    rb, cb = _blocks(m)  # the 2 x 2 diagonal blocks of the offsets
+    hess[rb, cb] = hxx
     return grad, hess
 
 
@@ -236,11 +251,11 @@ def _newton_direction(grad, hess, u, floor):
     nv = len(grad)
     Z = np.zeros((nv, nv - 1))
     Z[:6, :5] = _tangent_basis(u)
-    Z[6:, 5:] = np.eye(nv - 6)
+    Z[6:, 5:] = _eye(nv - 6)
     H = Z.T @ hess @ Z
-    H[:5, :5] -= float(u @ grad[:6]) * np.eye(5)  # the retraction's curvature on the sphere
+    H[:5, :5] -= float(u @ grad[:6]) * _eye(5)  # the retraction's curvature on the sphere
     g = Z.T @ grad
-    ev, vec = np.linalg.eigh(0.5 * (H + H.T))
+    ev, vec = _eigh(0.5 * (H + H.T))  # (numpy.linalg.eigh's LAPACK driver called directly: bit for bit)
     shift = 0.0 if ev.max() < -floor else 2.0 * max(float(ev.max()), 0.0) + floor
     d = vec @ ((vec.T @ g) / (shift - ev))
     return Z @ d, float(g @ d)
@@ -260,7 +275,7 @@ def _newton_stage(D: JointData, u, X, t, tau, rho2, floor, tol, max_iter):
         step = 1.0
         while step > 1e-20:
             un = u + step * dz[:6]
-            un = un / np.linalg.norm(un)
+            un = un / np.sqrt(un.dot(un))  # (numpy.linalg.norm's own formula for a vector)
             Xn = X + step * dz[6:-1].reshape(D.m, 2)
             tn = t + step * dz[-1]
             fn, sn = _valued_slacks(D, un, Xn, tn, tau, rho2)

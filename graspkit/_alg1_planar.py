@@ -44,6 +44,17 @@ method, :func:`_simplex_qp`).  Steps are shortened to a trust radius and accepte
 at which the active :math:`g_i` are smooth), when it cannot catch up with a converged start within the
 iteration budget, or when it meets a converged end point.
 
+Cost.  The SQP's arrays are tiny (a few starts by a few contacts), so its time is the overhead of many
+small numpy calls, and its path turns on the last bits of every value (a change of 1e-13 moves some
+starts to other maxima).  The forms here are therefore the cheaper ones that give the same values bit for
+bit (tests/test_alg1_planar_exact_forms.py checks each against the module as of 75eecd1,
+tests/_alg1_planar_reference.py): scalar operands as cached 0-d float64 arrays (:func:`_c`), the LAPACK
+drivers of numpy.linalg called directly with the same error handling (:func:`_lapack`), norms by their
+formula (:func:`_norms`), the contacts' model data of :class:`FaceData` derived once, the simplex QP's
+systems formed in buffers (:class:`_SupportSystems`), the spin terms shared by the circle search and the
+candidates; the matrix products and einsums keep their shapes, operand layouts and batch splits, whose
+rounding depends on them.
+
 References
 ----------
 Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (12), (14), (40), Algorithm 1.
@@ -108,6 +119,10 @@ class FaceData:
     alpha, spin_e, spin_l : ndarray (m,)
         ``alpha = mu^2`` (0 for frictionless), ``spin_e = mu_s`` for SFCe, ``spin_l = mu_s`` for SFCl
         (0 otherwise): ``F = sqrt(max(alpha q^2 + spin_e^2 s^2, spin_l^2 s^2))``.
+    fr, all_ : dict (derived, not arguments)
+        The same data of the contacts with friction (``fr``: their code, alpha, spin_e, spin_l, ``mu =
+        sqrt(alpha)``, the SFCe / SFCl masks) and of all (``all_``: sqrt(alpha), the hard and SFCl masks,
+        ``mu_s / mu`` of SFCl, the six coefficient rows), formed once per problem instead of in every call.
     """
 
     rows: np.ndarray
@@ -410,7 +425,7 @@ def margin_derivatives(D: FaceData, U: np.ndarray, X: np.ndarray, rho: float, ki
     """
     R0, R1, R2, R3, R4, R5 = D.all_["rows"]  # each (m, 6)
     C = coefficients(D, U, split)
-    a0, a1, a2, b1, b2, s = C[0], C[1], C[2], C[3], C[4], C[5]  # each (N, m)
+    a1, a2, b1, b2, s = C[1], C[2], C[3], C[4], C[5]  # each (N, m) (a0 is not needed)
     x1, x2 = X[..., 0], X[..., 1]
     e1, e2 = b1 - s * x2, b2 + s * x1
     q2 = e1 * e1 + e2 * e2

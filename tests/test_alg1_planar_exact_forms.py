@@ -3,8 +3,9 @@ their reference forms bit for bit (and in the sign of every zero): the LAPACK dr
 against numpy.linalg's wrappers, the norms against numpy.linalg.norm, the simplex QP's support systems
 formed in buffers against forming them anew at every step, and the inner maxima, their derivatives, the
 simplex QP, the model Hessian and the SQP itself against the frozen copy of the module before these forms
-(tests/_alg1_planar_reference.py), on random inputs and on the wedge and seeded grasps (no timing here;
-bench/bench_alg1_planar_warm.py)."""
+(tests/_alg1_planar_reference.py), on random inputs and on the wedge and seeded grasps, and zeta_star on
+planar faces with both frozen modules (that and tests/_alg1_joint_reference.py) in place of the current
+ones (no timing here; bench/bench_alg1_planar_warm.py)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 import importlib.util
+import sys
 
 import graspkit._alg1_planar as fa
 from graspkit import robustness
@@ -21,9 +23,18 @@ from graspkit.spec import load_grasp_file
 from graspkit.testing import seeded_planar_face_grasp
 
 WEDGE = Path(__file__).resolve().parents[1] / "examples" / "wedge.yaml"
-_SPEC = importlib.util.spec_from_file_location("_alg1_planar_reference", Path(__file__).with_name("_alg1_planar_reference.py"))
-ref = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(ref)
+
+
+def _frozen(name):
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(name + ".py"))
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod  # (dataclasses look their module up)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+ref = _frozen("_alg1_planar_reference")
+ref_joint = _frozen("_alg1_joint_reference")
 
 
 def _same(x, y):
@@ -247,3 +258,39 @@ def test_sqp_equals_the_frozen_sqp(problems):
             r0 = ref.sqp(D, U0, rho, P.scale, meet=0.1, spare_from=6, merge=0.1)
             for f in ("u", "value", "g", "x", "converged", "iterations", "abandoned", "stalled"):
                 assert _same(getattr(r, f), getattr(r0, f)), f
+
+
+def test_zeta_star_equals_the_frozen_modules(monkeypatch):
+    """Algorithm 1 on planar faces end to end (screen, SQP with spares, joint solves where the SQP does not
+    converge), cold: the same value and method with the frozen modules."""
+    cases = [(load_grasp_file(str(WEDGE)), 4.0), (load_grasp_file(str(WEDGE)), 0.5)]
+    cases += [(seeded_planar_face_grasp(k), rho) for k, rho in ((0, 1.5), (1, 0.5), (9, 2.5), (36, 0.5))]
+    new = []
+    for g, rho in cases:
+        robustness._SEED_CACHE.clear()
+        r = robustness.zeta_star(g, rho)
+        new.append((r.zeta_star, r.method))
+    monkeypatch.setattr(robustness, "_faces", ref)
+    monkeypatch.setattr(robustness, "_alg1_joint", ref_joint)
+    for (g, rho), (z, method) in zip(cases, new):
+        robustness._SEED_CACHE.clear()
+        r0 = robustness.zeta_star(g, rho)
+        assert repr(z) == repr(r0.zeta_star) and method == r0.method, (rho, z, r0.zeta_star)
+    assert any("joint" in m for _, m in new)  # the joint solver ran
+    robustness._SEED_CACHE.clear()
+
+
+def test_vector_norm_and_cached_forms_of_the_joint_solver():
+    """The joint solver's unit step ``u / sqrt(u.u)``: numpy.linalg.norm's formula for a vector; its cached
+    identities and block indices: those it formed in every call."""
+    import graspkit._alg1_joint as jn
+
+    rng = np.random.default_rng(10)
+    for n in (6, 9, 17):
+        x = rng.standard_normal(n)
+        assert _same(np.sqrt(x.dot(x)), np.linalg.norm(x))
+    for m in (1, 3, 7):
+        blk = 6 + 2 * np.arange(m)[:, None, None]
+        rb, cb = jn._blocks(m)
+        assert _same(rb, blk + jn._I2R) and _same(cb, blk + jn._I2C)
+        assert _same(fa._eye(m), np.eye(m))
