@@ -6,8 +6,11 @@ grasps (:func:`graspkit.testing.seeded_planar_face_grasp`) at rho 0.5, 1.5, 2.5.
 ``--baseline PATH``) runs in a subprocess, alternately for ``--rounds`` rounds, one BLAS thread; each case is
 the best of ``--repeat`` warm calls (CPU time), and the values of zeta* must be equal bit for bit.
 
-Measured (the lead's 2-core machine shared with another helper's harness; see the commit messages for the
-numbers of each step): the wedge's warm zeta*(4) 15.7-16.5 -> 13.1-13.7 ms.
+Measured (c240022 against 75eecd1, a shared 2-core machine; --grasps 2 --repeat 15 --rounds 2, 1 minute): the
+values equal bit for bit on every case; the wedge at rho 4 15.67 -> 13.56 ms (1.16), at 2.5 13.29 -> 11.46 ms
+(1.16), seeded grasps 0-1 at 0.5, 1.5, 2.5 1.12-1.20 (the joint solver's share too), in total 981 -> 859 ms
+(1.14).  Alternating runs of the wedge's zeta*(4) alone (best of 80, 5 rounds): 14.8-15.7 -> 12.5-13.4 ms
+(1.14-1.18).
 
 Run:  OMP_NUM_THREADS=1 /tmp/venv/bin/python bench/bench_alg1_planar_warm.py --baseline /tmp/base_s11
       [--grasps 6] [--repeat 30] [--rounds 3]
