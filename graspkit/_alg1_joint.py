@@ -50,7 +50,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._alg1_planar import _eigh, _eye
+from ._alg1_planar import _0, _2, _HALF, _c, _eigh, _eye
 from ._barrier import _tangent_basis
 
 __all__ = ["JointData", "JointResult", "barrier_parameter", "joint_data", "joint_maximize", "joint_maximize_many"]
@@ -188,15 +188,16 @@ def _row_derivatives(D: JointData, u, X, t, slacks=None):
     gv[:, :, :6] = vx
     gv[:, :, 6:8] = np.einsum("jkab,a->jkb", D.cone[:, :, :, 1:], u)
     soc = D.soc
-    gs = np.where(soc[:, None], 2 * w[:, None] * gw - 2 * np.einsum("jk,jkn->jn", v, gv), gw)
+    # (scalars as cached 0-d float64 arrays, graspkit._alg1_planar._c: the same values)
+    gs = np.where(soc[:, None], _2 * w[:, None] * gw - _2 * np.einsum("jk,jkn->jn", v, gv), gw)
     # the bilinear (u, x) block: d2 w / du dx and sum_k v_k d2 v_k / du dx
-    cross = np.where(soc[:, None, None], 2 * w[:, None, None] * D.normal[:, :, 1:]
-                     - 2 * np.einsum("jk,jkab->jab", v, D.cone[:, :, :, 1:]), D.normal[:, :, 1:])
+    cross = np.where(soc[:, None, None], _2 * w[:, None, None] * D.normal[:, :, 1:]
+                     - _2 * np.einsum("jk,jkab->jab", v, D.cone[:, :, :, 1:]), D.normal[:, :, 1:])
     Hs = np.zeros((J, 9, 9))
     Hs[:, :6, 6:8] = cross
     Hs[:, 6:8, :6] = np.transpose(cross, (0, 2, 1))
-    outer = 2 * (gw[:, :, None] * gw[:, None, :]) - 2 * np.einsum("jkn,jkm->jnm", gv, gv)
-    Hs += np.where(soc[:, None, None], outer, 0.0)
+    outer = _2 * (gw[:, :, None] * gw[:, None, :]) - _2 * np.einsum("jkn,jkm->jnm", gv, gv)
+    Hs += np.where(soc[:, None, None], outer, _0)
     return s, gs, Hs
 
 
@@ -219,8 +220,9 @@ def _barrier_derivatives(D: JointData, u, X, t, tau, rho2, slacks=None):
     """Ambient gradient and Hessian of the barrier objective in (u, x_1, .., x_m, t)."""
     s, gs, Hs = _row_derivatives(D, u, X, t, slacks)
     dlog = gs / s[:, None]
-    Hloc = tau * (Hs / s[:, None, None] - dlog[:, :, None] * dlog[:, None, :])
-    gloc = tau * dlog
+    tau_ = _c(tau)
+    Hloc = tau_ * (Hs / s[:, None, None] - dlog[:, :, None] * dlog[:, None, :])
+    gloc = tau_ * dlog
     m, E = D.m, D.owner
     xs = slice(6, 6 + 2 * m)
     grad = np.empty(D.n_vars)
@@ -237,10 +239,10 @@ def _barrier_derivatives(D: JointData, u, X, t, tau, rho2, slacks=None):
     hess[xs, -1] = hess[-1, xs] = (E @ Hloc[:, 6:8, 8]).ravel()
     # the discs: tau log(rho^2 - |x_i|^2)
     q = _disc_slack(X, rho2)
-    gq = -2 * X / q[:, None]
-    grad[xs] += tau * gq.ravel()
+    gq = _c(-2.0) * X / q[:, None]
+    grad[xs] += tau_ * gq.ravel()
     hxx = np.einsum("ij,jab->iab", E, Hloc[:, 6:8, 6:8])
-    hxx += tau * (-2 * _eye(2)[None] / q[:, None, None] - gq[:, :, None] * gq[:, None, :])
+    hxx += tau_ * (_c(-2.0) * _eye(2)[None] / q[:, None, None] - gq[:, :, None] * gq[:, None, :])
     rb, cb = _blocks(m)  # the 2 x 2 diagonal blocks of the offsets
     hess[rb, cb] = hxx
     return grad, hess
@@ -255,7 +257,7 @@ def _newton_direction(grad, hess, u, floor):
     H = Z.T @ hess @ Z
     H[:5, :5] -= float(u @ grad[:6]) * _eye(5)  # the retraction's curvature on the sphere
     g = Z.T @ grad
-    ev, vec = _eigh(0.5 * (H + H.T))  # (numpy.linalg.eigh's LAPACK driver called directly: bit for bit)
+    ev, vec = _eigh(_HALF * (H + H.T))  # (numpy.linalg.eigh's LAPACK driver called directly: bit for bit)
     shift = 0.0 if ev.max() < -floor else 2.0 * max(float(ev.max()), 0.0) + floor
     d = vec @ ((vec.T @ g) / (shift - ev))
     return Z @ d, float(g @ d)
