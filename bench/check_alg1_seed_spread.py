@@ -1,0 +1,48 @@
+"""Does Algorithm 1 (graspkit.robustness.zeta_star) give the same zeta* from 20 seeds of its random starts on
+random grasps, as the issue asks of the examples (the same to 1e-8)?
+
+For each seeded grasp (graspkit.testing.seeded_planar_face_grasp) and radius, zeta_star with ``seed`` = 0..19
+(the default 200 random starts beside the deterministic 1500-point sample and the seeds); printed: every case
+whose spread (max - min over the seeds) exceeds 1e-8, with the seeds that give the lower values, and a
+summary.  The seeds' values are all attained (lower bounds of the maximum), so a spread says that some seeds
+miss the maximum the others reach.
+
+Measured (2026-12-15, on that day's main, a0d0b38 and the commits just before it): grasps 0-59 at 1.5, 100-159 at 1.5 and 2.5, 160-259 at 2.5 (280 cases,
+20 seeds each): one spread, grasp 157 at 2.5, where seed 2 gives 1.6198001 against 1.6710587 (the stronger
+search's value, bench/check_alg1_global.py) from the other 19.  Its 200 random points move the basin choice of
+the screen (robustness._screen: the starts and the spares); without random starts (random_starts=0) the
+maximum is found.
+
+Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/check_alg1_seed_spread.py --grasps 100-159 --rho 2.5
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from graspkit.robustness import zeta_star
+from graspkit.testing import seeded_planar_face_grasp
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--grasps", default="100-159", help="a range a-b of seeded_planar_face_grasp indices")
+    ap.add_argument("--rho", type=float, default=2.5)
+    ap.add_argument("--seeds", type=int, default=20)
+    args = ap.parse_args()
+    lo, hi = map(int, args.grasps.split("-"))
+    spread, cpu = [], time.process_time()
+    for k in range(lo, hi + 1):
+        g = seeded_planar_face_grasp(k)
+        v = [zeta_star(g, args.rho, seed=s).zeta_star for s in range(args.seeds)]
+        if max(v) - min(v) > 1e-8:
+            low = [s for s, x in enumerate(v) if x < max(v) - 1e-8]
+            spread.append(k)
+            print(f"grasp {k} at rho {args.rho}: spread {max(v) - min(v):.3e} (max {max(v):.10f}); lower from seeds {low}")
+    print(f"{hi - lo + 1} grasps at rho {args.rho}, {args.seeds} seeds each: {len(spread)} with a spread > 1e-8 "
+          f"{spread}; {time.process_time() - cpu:.1f} s of CPU")
+
+
+if __name__ == "__main__":
+    main()
