@@ -413,7 +413,8 @@ def _barrier_solve(A: np.ndarray, b: np.ndarray, cones: _Cones, it: int, z0: np.
             if idx is not None:
                 s, ds, za, dz, ta, a0 = s[idx], ds[idx], za[idx], dz[idx], ta[idx], a0[idx]
             al = al * a0
-            return (za[:, it] + al * dz[:, it]) / ta + _barrier_value(s + al[..., None] * ds, cones)
+            with np.errstate(over="ignore", invalid="ignore"):  # trials far outside overflow: +inf, rejected
+                return (za[:, it] + al * dz[:, it]) / ta + _barrier_value(s + al[..., None] * ds, cones)
 
         # the steps of st._backtrack (one trial per call), several trials per call; fun(0) is the value at s
         alpha = a0 * st._backtrack_trials(fun, a0 * np.maximum(dec, 0.0), np.ones(len(act), dtype=bool),

@@ -334,3 +334,21 @@ def test_degenerate_minimum_does_not_depend_on_the_contact_order(index):
     rev = rho_s(Grasp(list(g.contacts)[::-1]), upper=10.0).rho_s
     assert rev == pytest.approx(fwd, rel=1e-9)
     assert fwd == pytest.approx({17: 0.7478209, 23: 0.7169724}[index], abs=2e-7)
+
+
+def test_axis_socp_line_search_warns_nothing():
+    """The axis SOCPs of the structural search's step 6 (axis_v, via zeta_star's structural seed) try line-search
+    steps far outside the cones, whose barrier overflows to +inf and which are rejected: no RuntimeWarning
+    reaches the user (seeded grasp 87 at rho 2.5 printed 18 of them), and the answer is attained."""
+    import warnings
+
+    from graspkit import robustness
+
+    g = seeded_planar_face_grasp(87)
+    robustness._SEED_CACHE.clear()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = robustness.zeta_star(g, 2.5)
+    assert [w for w in caught if issubclass(w.category, RuntimeWarning)] == []
+    z = attained_zeta(g, res.motion, res.worst_contacts)
+    assert z.min() == pytest.approx(res.zeta_star, abs=1e-9)
