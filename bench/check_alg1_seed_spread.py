@@ -7,11 +7,15 @@ whose spread (max - min over the seeds) exceeds 1e-8, with the seeds that give t
 summary.  The seeds' values are all attained (lower bounds of the maximum), so a spread says that some seeds
 miss the maximum the others reach.
 
-Measured (2026-12-15, on that day's main, a0d0b38 and the commits just before it): grasps 0-59 at 1.5, 100-159 at 1.5 and 2.5, 160-259 at 2.5 (280 cases,
-20 seeds each): one spread, grasp 157 at 2.5, where seed 2 gives 1.6198001 against 1.6710587 (the stronger
-search's value, bench/check_alg1_global.py) from the other 19.  Its 200 random points move the basin choice of
-the screen (robustness._screen: the starts and the spares); without random starts (random_starts=0) the
-maximum is found.
+Measured (2026-12-15, on that day's main, a0d0b38 and the commits just before it; 20 seeds each): grasps
+0-59 and 100-259 at 1.5, 0-259 at 2.5 (480 cases), two spreads:
+
+* grasp 215 at 1.5: -0.3704337 (the stronger search's value, bench/check_alg1_global.py) from seeds 0, 1, 12
+  and 19 only; the other 16 give -0.3791587.  The maximum is reached by a spare start (robustness._screen,
+  _SPARE_STARTS) from a basin that seed 0's random points supply: without random starts it is missed too,
+  and so it is when the nominal seed changes in its last digits (start 0 then converges one SQP iteration
+  earlier and the spare is abandoned at -0.387).
+* grasp 157 at 2.5: 1.6710587 from 19 seeds, 1.6198001 from seed 2 (without random starts: 1.6710587).
 
 Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/check_alg1_seed_spread.py --grasps 100-159 --rho 2.5
 """

@@ -957,7 +957,10 @@ def _basin_heads(U: np.ndarray, h: np.ndarray, pool: np.ndarray, radius: float) 
 #: the better basin's head (1.6710587, the stronger search's value) is the 3rd spare (the 13th distinct
 #: candidate); grasp 215 at 1.5: -0.3704337 from the 1st spare instead of -0.3791587 (n_polish = 8 found
 #: it too, at +9-12% CPU).  On the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge
-#: no value changed otherwise (bench/check_alg1_global.py).
+#: no value changed otherwise (bench/check_alg1_global.py).  Both fixes hold for the default seed, not for
+#: every seed of the random starts (bench/check_alg1_seed_spread.py): 215 at 1.5 keeps -0.3704337 with
+#: seeds 0, 1, 12 and 19 only (its spare's basin comes from seed 0's random points), 157 at 2.5 loses it
+#: with seed 2.
 _SPARE_STARTS = 3
 _SCREEN_DEEP = 18
 #: ... the radius of the basins: 2.3 x the mean distance of a sample point to its nearest neighbour
