@@ -10,7 +10,6 @@ import pytest
 
 import trimesh  # the mesh extra (part of the test extra)
 
-from graspkit import Grasp
 from graspkit.contact_regions import contact_regions
 from graspkit.geometry.mesh import FLAT_ANGLE, TriangleMesh
 from graspkit.spec import parse_grasp
