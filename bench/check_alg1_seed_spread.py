@@ -7,15 +7,18 @@ whose spread (max - min over the seeds) exceeds 1e-8, with the seeds that give t
 summary.  The seeds' values are all attained (lower bounds of the maximum), so a spread says that some seeds
 miss the maximum the others reach.
 
-Measured (2026-12-15, on that day's main, a0d0b38 and the commits just before it; 20 seeds each): grasps
-0-59 and 100-259 at 1.5, 0-259 at 2.5 (480 cases), two spreads:
+Measured (2026-12-15; 20 seeds each; grasps 0-59 and 100-259 at 1.5, 0-259 at 2.5: 480 cases):
 
-* grasp 215 at 1.5: -0.3704337 (the stronger search's value, bench/check_alg1_global.py) from seeds 0, 1, 12
-  and 19 only; the other 16 give -0.3791587.  The maximum is reached by a spare start (robustness._screen,
-  _SPARE_STARTS) from a basin that seed 0's random points supply: without random starts it is missed too,
-  and so it is when the nominal seed changes in its last digits (start 0 then converges one SQP iteration
-  earlier and the spare is abandoned at -0.387).
-* grasp 157 at 2.5: 1.6710587 from 19 seeds, 1.6198001 from seed 2 (without random starts: 1.6710587).
+* before the random spares (robustness._RANDOM_SPARES; a0d0b38: the random points screened together with
+  the deterministic candidates), two spreads: grasp 215 at 1.5 reached -0.3704337 (the stronger search's
+  value, bench/check_alg1_global.py) from seeds 0, 1, 12 and 19 only, the others -0.3791587 (its maximum
+  comes from a spare whose basin seed 0's random points supply: without random starts, or with the nominal
+  seed changed in its last digits, it is missed); grasp 157 at 2.5 gave 1.6198001 from seed 2 against
+  1.6710587 from the other 19 (without random starts: 1.6710587);
+* with them (the starts and spares from the deterministic candidates alone, 2 random spares beside), two
+  spreads (the values of seed 0 on the 786-case set unchanged): 157 at 2.5 reaches 1.6710587 from all 20 seeds; 215 at
+  1.5 from 9 (0, 4, 5, 7, 9, 11, 12, 17, 19); 104 at 1.5 gives 9.676e-4 from seed 5, above the stronger
+  search's 8.50e-4 (the others 0: a flat ridge).
 
 Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/check_alg1_seed_spread.py --grasps 100-159 --rho 2.5
 """

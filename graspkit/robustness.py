@@ -957,16 +957,43 @@ def _basin_heads(U: np.ndarray, h: np.ndarray, pool: np.ndarray, radius: float) 
 #: the better basin's head (1.6710587, the stronger search's value) is the 3rd spare (the 13th distinct
 #: candidate); grasp 215 at 1.5: -0.3704337 from the 1st spare instead of -0.3791587 (n_polish = 8 found
 #: it too, at +9-12% CPU).  On the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge
-#: no value changed otherwise (bench/check_alg1_global.py).  Both fixes hold for the default seed, not for
-#: every seed of the random starts (bench/check_alg1_seed_spread.py): 215 at 1.5 keeps -0.3704337 with
-#: seeds 0, 1, 12 and 19 only (its spare's basin comes from seed 0's random points), 157 at 2.5 loses it
-#: with seed 2.
+#: no value changed otherwise (bench/check_alg1_global.py).  Not every seed of the random starts keeps the
+#: fix of 215 (bench/check_alg1_seed_spread.py): its spare's basin comes from the random points of seed 0,
+#: and without random starts it is missed (see _RANDOM_SPARES).
 _SPARE_STARTS = 3
+#: Planar faces: spare SQP starts from the ``random_starts`` points (:func:`_random_spares`).  The starts and
+#: the other spares come from the deterministic candidates alone (the sample and the seeds), so that a seed
+#: of the random starts can only add a basin: screened together, the random points displaced the basin of
+#: grasp 157's maximum at 2.5 with seed 2 (1.6198001 against 1.6710587), and only seeds 0, 1, 12 and 19
+#: reached grasp 215's at 1.5 (bench/check_alg1_seed_spread.py).  With 2 such spares: 157 at 2.5 from all
+#: 20 seeds, 215 at 1.5 from 9 (0, 4, 5, 7, 9, 11, 12, 17, 19), and seed 5 lifts 104 at 1.5 to 9.68e-4 (above
+#: the stronger search's 8.50e-4; the others give 0); no value of the 786-case set moved (seed 0), at 3 %
+#: more CPU there.  The starts are those without random starts, their paths bit for bit (the SQP splits the
+#: spares' products off, graspkit._alg1_planar.sqp), and so are the other spares, theirs to rounding.
+_RANDOM_SPARES = 2
 _SCREEN_DEEP = 18
 #: ... the radius of the basins: 2.3 x the mean distance of a sample point to its nearest neighbour
 #: (0.30 rad for the 1,700 points on the 5-sphere).  Grasp 157 at 2.5: at 0.5 the first three heads
 #: besides the six starts are points of their basin again, at 0.9 the only heads are two of the starts.
 _BASIN_RADIUS = 0.7
+
+
+def _random_spares(P: _Problem, R: np.ndarray, rho: float, taken: np.ndarray) -> list[int]:
+    """Planar faces: the rows of ``R`` (the random candidates) that start spare SQP runs: the best
+    ``_RANDOM_SPARES`` by the screening value (ties: lower index first) that are more than
+    ``_BASIN_RADIUS`` from every start and spare in ``taken`` and from each other (another basin)."""
+    G, _ = _faces.margins(_face_data(P), R, rho, _SCREEN_GRID, _SCREEN_NEWTON)
+    h = G.min(axis=1)
+    near = math.cos(_BASIN_RADIUS)
+    out: list[int] = []
+    away = list(taken)
+    for k in np.lexsort((np.arange(len(R)), -h)):
+        if all(float(R[k] @ w) < near for w in away):
+            out.append(int(k))
+            away.append(R[k])
+            if len(out) >= _RANDOM_SPARES:
+                break
+    return out
 
 
 def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64, spares: int = 0):
@@ -1223,7 +1250,15 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     U = np.vstack(pool)
     spares: list[int] = []
     n_spares = _SPARE_STARTS if n_spares is None else n_spares
-    if rho > 0.0 and not P.curved and n_spares > 0:
+    if rho > 0.0 and not P.curved and n_spares > 0 and random_starts > 0:
+        # the starts and spares of the deterministic candidates alone, then the random ones as spares only:
+        # a seed can add a basin, never displace one (see _RANDOM_SPARES)
+        det = np.vstack([pool[0]] + pool[2:])
+        chosen, spares = _screen(P, det, rho, n_polish, spares=n_spares)
+        extra_spares = _random_spares(P, pool[1], rho, det[chosen + spares])
+        U = np.vstack([det, pool[1]])
+        spares = spares + [len(det) + k for k in extra_spares]
+    elif rho > 0.0 and not P.curved and n_spares > 0:
         chosen, spares = _screen(P, U, rho, n_polish, spares=n_spares)
     else:
         chosen = _screen(P, U, rho, n_polish)
@@ -1320,7 +1355,10 @@ def zeta_star(
         Regions to use instead of :func:`graspkit.contact_regions.contact_regions` of ``source``.
     seed : int or None, default 0
         Seed of the ``random_starts`` extra sample points (the deterministic sample alone finds the
-        global maximum on the paper's examples; the result is the same from any seed).
+        global maximum on the paper's examples; the result is the same from any seed there).  On planar
+        faces the random points only add spare starts (``_RANDOM_SPARES``) to those of the deterministic
+        candidates, so a seed can reach another basin but never displace one; on 2 of 480 seeded random
+        cases the value still depends on the seed (bench/check_alg1_seed_spread.py).
     samples : int, default 1500
         Size of the deterministic sample of the unit sphere.
     random_starts : int, default 200

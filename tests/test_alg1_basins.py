@@ -28,6 +28,36 @@ def test_spare_starts_reach_the_stronger_search(index, rho, six_starts):
     assert z.min() == pytest.approx(res.zeta_star, abs=1e-9)
 
 
+def test_a_seed_of_the_random_starts_only_adds_basins():
+    # grasp 157 at 2.5: screened together with the deterministic candidates, seed 2's random points
+    # displaced the basin of the maximum (1.6198001 against 1.6710587); now the starts and spares come
+    # from the deterministic candidates alone and random points only add spares (R._RANDOM_SPARES), so
+    # every seed gives at least the value without random starts
+    g = seeded_planar_face_grasp(157)
+    strong, _ = strong_planar_zeta_star(g, 2.5)
+    alone = zeta_star(g, 2.5, random_starts=0).zeta_star
+    assert alone >= strong - 1e-9 * max(1.0, abs(strong))
+    for seed in (2, 3):
+        assert zeta_star(g, 2.5, seed=seed).zeta_star >= alone - 1e-12 * max(1.0, abs(alone))
+
+
+def test_random_spares_leave_the_taken_basins():
+    # the random spares are the best screened random points farther than _BASIN_RADIUS from every
+    # start, spare and each other
+    g = seeded_planar_face_grasp(215)
+    grasp, regs = R._resolve(g)
+    P = R._problem(grasp, regs, 1.0, 1.5)
+    rng = np.random.default_rng(7)
+    Rr = rng.normal(size=(200, 6))
+    Rr /= np.linalg.norm(Rr, axis=1, keepdims=True)
+    taken = Rr[:3].copy()
+    picked = R._random_spares(P, Rr, 1.5, taken)
+    assert 0 < len(picked) <= R._RANDOM_SPARES
+    rows = [Rr[k] for k in picked]
+    assert all(float(r @ w) < math.cos(R._BASIN_RADIUS) for r in rows for w in taken)
+    assert all(float(a @ b) < math.cos(R._BASIN_RADIUS) for i, a in enumerate(rows) for b in rows[:i])
+
+
 def test_basin_heads_of_a_sampled_circle():
     # on a great circle, h = cos(3 theta) has three maxima 120 deg apart: with a spacing of 5 deg the
     # heads at 0.7 rad are the best sampled point of each basin, in decreasing h
