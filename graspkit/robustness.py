@@ -42,11 +42,12 @@ iteration in the angle, analytic derivatives), the kinks of ``F`` on the circle 
 maximiser of the linear part, the centre, and the closed-form unconstrained maximiser.  The outer
 problem over the unit sphere has local maxima; it is solved by a dense deterministic sample of the
 sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions
-(:func:`_nominal_closure`; with curved regions its cheaper :func:`_curved_nominal_seed`) and, on planar faces, the consistent motion of the structural :math:`\rho^s` search,
-:func:`_structural_seed`), screened with a coarser angle grid (on planar faces in decreasing order of
-a closed-form upper bound of :math:`\min_i g_i`, stopping once no candidate left can rank: the same
-choice as screening all, see :func:`_screen`), then a local method from the ``n_polish`` best distinct
-candidates.  On planar faces (``rho > 0``) that is a sequential quadratic
+(:func:`_nominal_closure`; with curved regions its cheaper :func:`_curved_nominal_seed`) and, on planar
+faces, the consistent motion of the structural :math:`\rho^s` search, :func:`_structural_seed`), screened
+with a coarser angle grid (on planar faces in decreasing order of a closed-form upper bound of
+:math:`\min_i g_i`, stopping once no candidate left can rank: the same choice as screening all, see
+:func:`_screen`; the random samples only add spare starts there, :func:`_random_spares`), then a local
+method from the ``n_polish`` best distinct candidates.  On planar faces (``rho > 0``) that is a sequential quadratic
 programme on :math:`\max t` s.t. :math:`g_i(u)\ge t`, :math:`\|u\|=1`
 (:func:`graspkit._alg1_planar.sqp`, all candidates at once): exact gradients of :math:`g_i` by the
 envelope theorem, exact Hessians by the implicit function theorem in the maximiser's chart, the
