@@ -77,6 +77,13 @@ def test_full_problem_jacobian(k):
         _assert_jacobian(cons, jac, 0.3 * rng.normal(size=6 + 2 * D.m))
 
 
+def _held(D, idx):
+    """The mask of the contacts held on the rotation axis."""
+    S = np.zeros(D.m, dtype=bool)
+    S[idx] = True
+    return S
+
+
 @pytest.mark.parametrize("k", PAIR_GRASPS)
 def test_axis_jacobian(k):
     D = _data(k)
@@ -84,8 +91,7 @@ def test_axis_jacobian(k):
     assert len(H) >= 2
     rng = np.random.default_rng(200 + k)
     for a, b in [(H[0], H[1]), (H[-2], H[-1])]:
-        S = np.zeros(D.m, dtype=bool)
-        S[[a, b]] = True
+        S = _held(D, [a, b])
         for sense in (1.0, -1.0):
             motion, cons, jac = st._axis_constraints(D, S, sense)
             z = 0.3 * rng.normal(size=1 + 2 * D.m)
@@ -103,8 +109,7 @@ def test_line_jacobian(k):
     assert len(H) >= 3
     rng = np.random.default_rng(300 + k)
     for held in [H[:3], H[-3:], H]:
-        S = np.zeros(D.m, dtype=bool)
-        S[held] = True
+        S = _held(D, held)
         phi0 = rng.normal(size=3)
         phi0 /= np.linalg.norm(phi0)
         p0 = 0.2 * rng.normal(size=3)
