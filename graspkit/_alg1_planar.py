@@ -62,6 +62,7 @@ Y. Zheng and W.-H. Qian, IJRR 24(4), 2005: eqs. (12), (14), (40), Algorithm 1.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -562,6 +563,21 @@ class SQPResult:
     stalled: np.ndarray  # abandoned at its rate of progress though its predicted gain could catch up
 
 
+def _keep_auditions(val: np.ndarray, U0: np.ndarray, live: np.ndarray, gave_up: np.ndarray, keep: int,
+                    apart: float) -> None:
+    """The auditions of :func:`sqp` after their first iteration: the best ``keep`` by ``val`` (ties: the first)
+    whose starting points ``U0`` are more than ``apart`` rad from those kept before stay live; the others are
+    abandoned (``live`` and ``gave_up``, views of the auditions' rows, are updated in place)."""
+    near = math.cos(apart)
+    kept: list[int] = []
+    for j in np.lexsort((np.arange(len(val)), -val)):
+        if len(kept) < keep and all(float(U0[j] @ U0[i]) < near for i in kept):
+            kept.append(int(j))
+        elif live[j]:
+            live[j] = False
+            gave_up[j] = True
+
+
 _OTHERS: dict[int, np.ndarray] = {}
 
 
@@ -792,7 +808,8 @@ def _upper(n: int) -> np.ndarray:
 
 def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int = 60, max_active: int = 8,
         tol: float = 1e-15, grid: int = 48, hopeless: float = 2.0, meet: float = 1e-4, spare_from: int | None = None,
-        merge: float = 0.1) -> SQPResult:
+        merge: float = 0.1, audition_from: int | None = None, audition_keep: int = 0,
+        audition_apart: float = 0.15) -> SQPResult:
     r"""Local maxima of :math:`\min_i g_i(u)` on the unit sphere from the rows of ``U0`` (N, 6), all
     starts iterated together (see the module docstring).
 
@@ -811,11 +828,20 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
     A spare is abandoned against every converged start, and abandoned too once within ``merge`` of
     another start's point at least as high (ties: the first) or within ``meet`` of a converged end
     point: it is in a basin searched already; once the others are done, it stops unless it is above
-    all of them (so that the spares cost little more than their share of the others' iterations)."""
+    all of them (so that the spares cost little more than their share of the others' iterations).
+
+    ``audition_from``: the starts from this index on (spares too, after the others) audition for
+    ``audition_keep`` places: they take the first iteration with the others, then the best ``audition_keep`` of
+    them by their value after it (ties: the first), each more than ``audition_apart`` rad from the others kept
+    (at their starting points), go on as spares, and the rest are abandoned.  One SQP step says more of where
+    a start's ascent ends than its value does (graspkit.robustness._LOOKAHEAD_SPARES), and taken in the
+    others' calls it costs little more than their share of one iteration."""
     U = np.asarray(U0, dtype=float)
     U = U / _norms(U, axis=1, keepdims=True)
     N, m = len(U), D.m
     first = N if spare_from is None else min(int(spare_from), N)  # the spares: from here on
+    aud = N if audition_from is None else max(min(int(audition_from), N), first)  # the auditions: from here on
+    U_start = U[aud:].copy()
     G, X = margins(D, U, rho, grid, split=first)
     val = G.min(axis=1)
     k = min(m, max_active)
@@ -942,6 +968,8 @@ def sqp(D: FaceData, U0: np.ndarray, rho: float, scale: float, *, max_iter: int 
         radius[gi] = rd
         live[gi[rd < _c(1e-16)]] = False
         hist[:, it + 1] = val
+        if it == 0 and aud < N:
+            _keep_auditions(val[aud:], U_start, live[aud:], gave_up[aud:], audition_keep, audition_apart)
         # starts that met (each other, or a converged end point): keep the first
         li = (live & ~spare).nonzero()[0]
         if len(li) > 1:

@@ -43,11 +43,13 @@ maximiser of the linear part, the centre, and the closed-form unconstrained maxi
 problem over the unit sphere has local maxima; it is solved by a dense deterministic sample of the
 sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions
 (:func:`_nominal_closure`; with curved regions its cheaper :func:`_curved_nominal_seed`) and, on planar
-faces, the consistent motion of the structural :math:`\rho^s` search, :func:`_structural_seed`), screened
-with a coarser angle grid (on planar faces in decreasing order of a closed-form upper bound of
+faces where no other candidate is clearly positive, the consistent motion of the structural :math:`\rho^s`
+search, :func:`_structural_seed`), screened with a coarser angle grid (on planar faces in decreasing order of a closed-form upper bound of
 :math:`\min_i g_i`, stopping once no candidate left can rank: the same choice as screening all, see
-:func:`_screen`; the random samples only add spare starts there, :func:`_random_spares`), then a local
-method from the ``n_polish`` best distinct candidates.  On planar faces (``rho > 0``) that is a sequential quadratic
+:func:`_screen`; spare starts beside them: the heads of the sample's basins, the candidates that one SQP
+step lifts highest, :func:`_auditions`, and the random samples, which only add spares there,
+:func:`_random_spares`), then a local method from the ``n_polish`` best distinct candidates.  On planar
+faces (``rho > 0``) that is a sequential quadratic
 programme on :math:`\max t` s.t. :math:`g_i(u)\ge t`, :math:`\|u\|=1`
 (:func:`graspkit._alg1_planar.sqp`, all candidates at once): exact gradients of :math:`g_i` by the
 envelope theorem, exact Hessians by the implicit function theorem in the maximiser's chart, the
@@ -895,8 +897,21 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     It is consistent (every zeta_i >= 0) at every radius >= its own, so from there on it proves the
     grasp not force-closure whatever the sphere sample sees: without it, Algorithm 1 on a random grasp
     of soft-linear and hard contacts (tests/test_rho_s_structural.py, seed 7) missed the maximum at
-    rho = 2.92 > rho^s = 2.8959 and called the grasp force-closure.  Below its radius it is an ordinary
-    candidate, selected only when its value ranks among the best."""
+    rho = 2.92 > rho^s = 2.8959 and called the grasp force-closure.
+
+    :func:`zeta_star` computes it only where it can matter (``lazy_structural`` of :func:`_zeta`): the
+    candidates are screened without it first, and only when the best screened value (attained: a lower bound
+    of zeta*) is not clearly positive (``<= tolerance``) does it join them, at the end, so that the choice and
+    the run are those it always had.  Otherwise the answer is attained above the tolerance, the verdict this
+    seed protects is proven without it, and its value did not need it: on the 786 cases of seeded grasps
+    0-259 at rho 0.5, 1.5, 2.5 and the wedge, run without this seed, no positive value was lower by more than
+    2.5e-12, and the four lower by more (up to 2.9e-2, grasp 35 at 2.5) are force-closure ones.  (Polished
+    beside the answer instead, after a run without it, it did not restore the values of Table 1 of paper 003
+    near rho^s: there it counts by knocking the nominal seed out of the distinct starts, so that a sampled
+    start near it is polished.)  A first call on a grasp that is clearly not force-closure then skips the
+    structural search: the wedge's zeta*(4), 29 ms of CPU instead of 49.  The check of the direct rho^s
+    (:func:`_planar_check`) keeps it among the candidates, as its verdicts were validated.  Curved regions
+    have no such seed."""
     from . import _rho_s_structural as st
 
     rho_U = rho_upper(P.regions)
@@ -928,6 +943,14 @@ def _seed_key(P: _Problem) -> bytes:
         repr(float(rho_upper(P.regions))).encode()
 
 
+def _update_seed_cache(key: bytes, P: _Problem) -> None:
+    """Store the seeds of ``P`` under ``key`` as the most recent entry of the bounded cache."""
+    _SEED_CACHE[key] = dict(P.seeds)
+    _SEED_CACHE.move_to_end(key)
+    while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
+        _SEED_CACHE.popitem(last=False)
+
+
 def _distinct_best(U: np.ndarray, h: np.ndarray, idx: np.ndarray, n: int) -> list[int]:
     """The first ``n`` of the rows ``idx`` of ``U`` in decreasing ``h`` (ties: lower index first) that
     are more than 0.15 rad from every one taken before."""
@@ -956,21 +979,20 @@ def _basin_heads(U: np.ndarray, h: np.ndarray, pool: np.ndarray, radius: float) 
 #: iterated beside the polished starts without changing their paths (graspkit._alg1_planar.sqp,
 #: ``spare_from``).  Seeded grasp 157 at rho 2.5: the six starts all end at one local maximum 1.6198001,
 #: the better basin's head (1.6710587, the stronger search's value) is the 3rd spare (the 13th distinct
-#: candidate); grasp 215 at 1.5: -0.3704337 from the 1st spare instead of -0.3791587 (n_polish = 8 found
-#: it too, at +9-12% CPU).  On the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge
-#: no value changed otherwise (bench/check_alg1_global.py).  Not every seed of the random starts keeps the
-#: fix of 215 (bench/check_alg1_seed_spread.py): its spare's basin comes from the random points of seed 0,
-#: and without random starts it is missed (see _RANDOM_SPARES).
+#: candidate).  On the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge no value changed
+#: otherwise (bench/check_alg1_global.py).  (Grasp 215 at 1.5, whose maximum the spares of seed 0's random
+#: points reached, is now reached by a look-ahead spare from every seed: _LOOKAHEAD_SPARES.)
 _SPARE_STARTS = 3
 #: Planar faces: spare SQP starts from the ``random_starts`` points (:func:`_random_spares`).  The starts and
 #: the other spares come from the deterministic candidates alone (the sample and the seeds), so that a seed
 #: of the random starts can only add a basin: screened together, the random points displaced the basin of
 #: grasp 157's maximum at 2.5 with seed 2 (1.6198001 against 1.6710587), and only seeds 0, 1, 12 and 19
 #: reached grasp 215's at 1.5 (bench/check_alg1_seed_spread.py).  With 2 such spares: 157 at 2.5 from all
-#: 20 seeds, 215 at 1.5 from 9 (0, 4, 5, 7, 9, 11, 12, 17, 19), and seed 5 lifts 104 at 1.5 to 9.68e-4 (above
-#: the stronger search's 8.50e-4; the others give 0); no value of the 786-case set moved (seed 0), at 3 %
-#: more CPU there.  The starts are those without random starts, their paths bit for bit (the SQP splits the
-#: spares' products off, graspkit._alg1_planar.sqp), and so are the other spares, theirs to rounding.
+#: 20 seeds, 215 at 1.5 from 9 (0, 4, 5, 7, 9, 11, 12, 17, 19; now from all 20 by _LOOKAHEAD_SPARES), and
+#: seed 5 lifted 104 at 1.5 to 9.68e-4 (above the stronger search's 8.50e-4; the others give 0); no value of
+#: the 786-case set moved (seed 0), at 3 % more CPU there.  The starts are those without random starts, their
+#: paths bit for bit (the SQP splits the spares' products off, graspkit._alg1_planar.sqp), and so are the
+#: other spares, theirs to rounding.
 _RANDOM_SPARES = 2
 _SCREEN_DEEP = 18
 #: ... the radius of the basins: 2.3 x the mean distance of a sample point to its nearest neighbour
@@ -997,11 +1019,41 @@ def _random_spares(P: _Problem, R: np.ndarray, rho: float, taken: np.ndarray) ->
     return out
 
 
+#: Planar faces: spare SQP starts chosen by one step of the SQP (see :func:`_auditions`).  A candidate's
+#: screening value says little of the maximum its ascent reaches: on seeded grasp 215 at rho 1.5 almost every
+#: sample point within 0.7 rad of the maximum's motion (-0.3704337, the stronger search's value) ascends to it,
+#: but the best of them ranks 18th by its screening value, below the points of another basin (-0.3791587),
+#: whose maximum lies 0.62 rad away (nearer than _BASIN_RADIUS: no basin head stands for the first); after one
+#: SQP step it ranks 3rd.  So the screened candidates at least as high as the deepest choice of _screen (about
+#: 15 once those near the starts and spares are left out) take the SQP's first iteration beside the starts,
+#: and the best 2 after it go on as spares.  215 at 1.5 then reaches its maximum without random starts and
+#: from every one of 20 seeds (9 before); on the 786-case set (seed 0) no value moved by more than 3.4e-12.
+#: The first iteration's extra rows cost ~1.2 ms on the wedge's warm zeta*(4) (a separate one-step SQP call
+#: on them cost 2.4).
+_LOOKAHEAD_SPARES = 2
+#: ... the distance (rad) of an audition from every start and spare, and of the kept ones from each other
+_AUDITION_APART = 0.15
+
+
+def _auditions(U: np.ndarray, pool: np.ndarray, taken: list[int]) -> list[int]:
+    """Planar faces: the rows of ``pool`` (the screened candidates at least as high as the deepest choice of
+    :func:`_screen`) more than ``_AUDITION_APART`` rad from every row of ``taken`` (the starts and spares): they
+    take the SQP's first iteration beside the starts, and the ``_LOOKAHEAD_SPARES`` best after it go on as
+    spares (:func:`graspkit._alg1_planar.sqp`, ``audition_from``)."""
+    if _LOOKAHEAD_SPARES <= 0 or len(pool) == 0:
+        return []
+    pool = np.asarray(pool, dtype=int)
+    if taken:
+        pool = pool[(U[pool] @ U[taken].T).max(axis=1) < math.cos(_AUDITION_APART)]
+    return [int(k) for k in pool]
+
+
 def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64, spares: int = 0):
     r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
     :math:`h = \min_i g_i` of a screening inner maximisation; with ``spares`` (planar faces), also the
-    first ``spares`` heads of the sample's basins (:func:`_basin_heads`) that are not among them,
-    as a pair of lists (starts, spares).
+    first ``spares`` heads of the sample's basins (:func:`_basin_heads`) that are not among them and
+    the auditions for the look-ahead spares (:func:`_auditions`), as a triple of lists (starts, spares,
+    auditions).
 
     Curved regions: ``h`` on the patches' grids (:func:`_screen_curved`: one contact only where it can
     matter, the same choice).  Planar faces: a coarser circle
@@ -1033,7 +1085,7 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
     # every candidate at least as high as the deepest choice is screened: their basin heads exactly
     pool = by_bound[:done][h[by_bound[:done]] >= h[chosen[-1]]]
     heads = [k for k in _basin_heads(U, h, pool, _BASIN_RADIUS) if k not in chosen[:n_polish]]
-    return chosen[:n_polish], heads[:spares]
+    return chosen[:n_polish], heads[:spares], _auditions(U, pool, chosen[:n_polish] + heads[:spares])
 
 
 def _screen_curved(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64) -> list[int]:
@@ -1153,7 +1205,7 @@ _SQP_MEET = 0.1
 
 
 def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = True, floor: float = -math.inf,
-                   sqp_iter: int = 60, spares: int = 0):
+                   sqp_iter: int = 60, spares: int = 0, auditions: int = 0):
     """Planar faces, rho > 0: every start polished at once by the SQP on the exact inner maxima
     (:func:`graspkit._alg1_planar.sqp`); from the starts where it does not converge (a non-smooth
     optimum), from their SQP end points and from the screening points, and from the dropped starts
@@ -1167,11 +1219,14 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     iteration limit (a start still not converged there goes on in the joint solver).  The last
     ``spares`` starts are spares (``_SPARE_STARTS``), iterated beside the others, whose paths they
     leave as they were; a spare counts where it ends above every start (the joint solver too from
-    there when it did not converge).  Returns (best, converged ends, starts left for the alternating
-    ascent, method)."""
+    there when it did not converge).  The last ``auditions`` of the spares audition for
+    ``_LOOKAHEAD_SPARES`` places (:func:`_auditions`): the best after the SQP's first iteration go on.
+    Returns (best, converged ends, starts left for the alternating ascent, method)."""
     n = len(starts) - spares
+    aud = {} if auditions == 0 else dict(audition_from=len(starts) - auditions, audition_keep=_LOOKAHEAD_SPARES,
+                                         audition_apart=_AUDITION_APART)
     sq = _faces.sqp(_face_data(P), starts, rho, P.scale, meet=_SQP_MEET, max_iter=sqp_iter, spare_from=n,
-                    merge=_SQP_MEET)
+                    merge=_SQP_MEET, **aud)
     method = "sample+sqp"
     best = None
     ends: list[np.ndarray] = []
@@ -1215,13 +1270,31 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     return best, ends, [], "sample+sqp+joint"
 
 
+def _select(P: _Problem, rho: float, pool: list, n_polish: int, n_spares: int, random_starts: int):
+    """The candidates of :func:`_zeta` (``pool``: the deterministic sample, the random one if ``random_starts``,
+    then the seeds) stacked, and the indices of the starts, the spares and the auditions among them."""
+    U = np.vstack(pool)
+    if rho > 0.0 and not P.curved and n_spares > 0 and random_starts > 0:
+        # the starts and spares of the deterministic candidates alone, then the random ones as spares only:
+        # a seed can add a basin, never displace one (see _RANDOM_SPARES)
+        det = np.vstack([pool[0]] + pool[2:])
+        chosen, spares, auds = _screen(P, det, rho, n_polish, spares=n_spares)
+        extra_spares = _random_spares(P, pool[1], rho, det[chosen + spares])
+        return np.vstack([det, pool[1]]), chosen, spares + [len(det) + k for k in extra_spares], auds
+    if rho > 0.0 and not P.curved and n_spares > 0:
+        return (U, *_screen(P, U, rho, n_polish, spares=n_spares))
+    return U, _screen(P, U, rho, n_polish), [], []
+
+
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf,
-          sqp_iter: int = 60, n_spares: int | None = None) -> RobustnessResult:
+          sqp_iter: int = 60, n_spares: int | None = None, lazy_structural: bool = True) -> RobustnessResult:
     """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
     joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
     solves stop below it too; ``sqp_iter``: the SQP's iteration limit; ``n_spares``: spare SQP starts
-    from the sample's basins (``_SPARE_STARTS`` when None; :func:`_screen`, :func:`_planar_polish`)."""
+    from the sample's basins (``_SPARE_STARTS`` when None; :func:`_screen`, :func:`_planar_polish`);
+    ``lazy_structural`` (planar faces): the structural seed only where no screened candidate is clearly
+    positive (:func:`_structural_seed`), else always."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1232,12 +1305,12 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
         # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
         P.seeds[nkey] = (_curved_nominal_seed(P) if nkey == "curved-nominal" else _nominal_closure(P)).motion[None]
-    # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update)
-    extra = None if rho == 0.0 else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
-    _SEED_CACHE[key] = dict(P.seeds)
-    _SEED_CACHE.move_to_end(key)
-    while len(_SEED_CACHE) > _SEED_CACHE_SIZE:
-        _SEED_CACHE.popitem(last=False)
+    # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update); with
+    # ``lazy_structural`` (planar faces) the structural seed joins them only where no screened candidate is
+    # clearly positive (see _structural_seed)
+    lazy = lazy_structural and rho > 0.0 and not P.curved
+    extra = None if rho == 0.0 or lazy else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
+    _update_seed_cache(key, P)
     if rho == 0.0:
         # the contacts at their nominal points: zeta*(0) is the force-closure quality that
         # graspkit.closure.force_closure computes with a certified bracket; its motion is the nominal seed
@@ -1247,22 +1320,17 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     pool = [_sphere_sample(samples, np.random.default_rng(20050404))]  # fixed: the deterministic sample
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
-    pool += [P.seeds[nkey], extra]
-    U = np.vstack(pool)
-    spares: list[int] = []
+    pool += [P.seeds[nkey]] + ([] if extra is None else [extra])
     n_spares = _SPARE_STARTS if n_spares is None else n_spares
-    if rho > 0.0 and not P.curved and n_spares > 0 and random_starts > 0:
-        # the starts and spares of the deterministic candidates alone, then the random ones as spares only:
-        # a seed can add a basin, never displace one (see _RANDOM_SPARES)
-        det = np.vstack([pool[0]] + pool[2:])
-        chosen, spares = _screen(P, det, rho, n_polish, spares=n_spares)
-        extra_spares = _random_spares(P, pool[1], rho, det[chosen + spares])
-        U = np.vstack([det, pool[1]])
-        spares = spares + [len(det) + k for k in extra_spares]
-    elif rho > 0.0 and not P.curved and n_spares > 0:
-        chosen, spares = _screen(P, U, rho, n_polish, spares=n_spares)
-    else:
-        chosen = _screen(P, U, rho, n_polish)
+    U, chosen, spares, auds = _select(P, rho, pool, n_polish, n_spares, random_starts)
+    if lazy:
+        # the best screened candidate's value is attained (a lower bound of zeta*): where it is not clearly
+        # positive, the structural seed joins the candidates (at the end, as without lazy_structural)
+        G, _ = _faces.margins(_face_data(P), U[chosen[:1]], rho, _SCREEN_GRID, _SCREEN_NEWTON)
+        if not float(G.min()) > tol:
+            pool.append(_structural_seed(P, rho))
+            _update_seed_cache(key, P)
+            U, chosen, spares, auds = _select(P, rho, pool, n_polish, n_spares, random_starts)
     best = None
     ends: list[np.ndarray] = []
     starts = [U[k] for k in chosen]
@@ -1270,8 +1338,8 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     if P.curved and rho > 0.0:  # continuation: the optima of earlier runs at other radii
         starts = list(P.warm) + starts
     elif rho > 0.0 and starts:
-        best, ends, starts, method = _planar_polish(P, rho, np.array(starts + [U[k] for k in spares]), joint_band,
-                                                    floor, sqp_iter, len(spares))
+        best, ends, starts, method = _planar_polish(P, rho, np.array(starts + [U[k] for k in spares + auds]),
+                                                    joint_band, floor, sqp_iter, len(spares) + len(auds), len(auds))
     if P.curved and rho > 0.0:  # all starts side by side: one inner-maximisation call per round
         results = _ascend_together(P, starts, rho, max_iter, 1e-15 * P.scale, ends)
     else:
@@ -1369,7 +1437,9 @@ def zeta_star(
         does not converge; curved regions: the alternating ascent).  Default ``_N_POLISH_PLANAR`` = 6
         on planar faces, ``_N_POLISH_CURVED`` = 4 with a curved region (see their comments).  On planar
         faces ``_SPARE_STARTS`` = 3 more starts, the best sampled points of other basins of the sample,
-        run beside them and count where they end above all of them.
+        ``_LOOKAHEAD_SPARES`` = 2, the screened candidates one SQP step lifts highest, and
+        ``_RANDOM_SPARES`` = 2 from the random points, run beside them and count where they end above
+        all of them.
     max_iter : int, default 200
         Iterations of each ascent.
     marginal_tol : float, default 1e-9
@@ -1642,7 +1712,7 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
         # reports, an attained one, may then be lower than a full Algorithm 1's)
         # and no spare starts (on the wedge they would cost the check ~15 %; its verdicts were validated without)
         return _zeta(P, rho, **zkw, joint_band=False, floor=-zero_rtol * P.scale, sqp_iter=_PLANAR_CHECK_SQP_ITER,
-                     n_spares=0)
+                     n_spares=0, lazy_structural=False)
     finally:
         # the given seeds are this check's own: P.seeds and the cache's entry as they were
         entry = _SEED_CACHE.get(key)

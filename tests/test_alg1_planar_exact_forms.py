@@ -262,7 +262,9 @@ def test_sqp_equals_the_frozen_sqp(problems):
 
 def test_zeta_star_equals_the_frozen_modules(monkeypatch):
     """Algorithm 1 on planar faces end to end (screen, SQP with spares, joint solves where the SQP does not
-    converge), cold: the same value and method with the frozen modules."""
+    converge), cold: the same value and method with the frozen modules (without the auditions of the
+    look-ahead spares, which the frozen SQP does not have)."""
+    monkeypatch.setattr(robustness, "_LOOKAHEAD_SPARES", 0)
     cases = [(load_grasp_file(str(WEDGE)), 4.0), (load_grasp_file(str(WEDGE)), 0.5)]
     cases += [(seeded_planar_face_grasp(k), rho) for k, rho in ((0, 1.5), (1, 0.5), (9, 2.5), (36, 0.5))]
     new = []
