@@ -86,10 +86,18 @@ def tangent_frame(normal: np.ndarray) -> np.ndarray:
         return np.column_stack([n, [-n[1], n[0]]])
     axis = np.zeros(3)
     axis[int(np.argmin(np.abs(n)))] = 1.0
-    o = np.cross(axis, n)
+    o = _cross3(axis, n)
     o /= np.linalg.norm(o)
-    t = np.cross(n, o)
+    t = _cross3(n, o)
     return np.column_stack([n, o, t])
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` of two 3-vectors, bit for bit (the same products and differences), without its
+    axis handling (about 10x less overhead; frames and wrench bases are formed for every contact often)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,7 +147,7 @@ class Contact:
         r = self.position
         if self.dim == 3:
             forces = frame[:, : min(self.q, 3)]
-            torques = np.cross(r, forces.T).T
+            torques = np.column_stack([_cross3(r, forces[:, j]) for j in range(forces.shape[1])])
             block = np.vstack([forces, torques])
             if self.q == 4:
                 block = np.column_stack([block, np.r_[0.0, 0.0, 0.0, self.normal]])

@@ -42,9 +42,10 @@ iteration in the angle, analytic derivatives), the kinks of ``F`` on the circle 
 maximiser of the linear part, the centre, and the closed-form unconstrained maximiser.  The outer
 problem over the unit sphere has local maxima; it is solved by a dense deterministic sample of the
 sphere (plus ``random_starts`` seeded samples, the fixed-contact optimum at the nominal positions
-(:func:`_nominal_closure`; with curved regions its cheaper :func:`_curved_nominal_seed`) and, on planar
-faces where no other candidate is clearly positive, the consistent motion of the structural :math:`\rho^s`
-search, :func:`_structural_seed`), screened with a coarser angle grid (on planar faces in decreasing order of a closed-form upper bound of
+(:func:`_nominal_closure`, or its cheaper forms :func:`_curved_nominal_seed` and
+:func:`_planar_nominal_seed`) and, on planar faces where no probed candidate is clearly positive, the
+consistent motion of the structural :math:`\rho^s` search, :func:`_structural_seed`), screened with a
+coarser angle grid (on planar faces in decreasing order of a closed-form upper bound of
 :math:`\min_i g_i`, stopping once no candidate left can rank: the same choice as screening all, see
 :func:`_screen`; spare starts beside them: the heads of the sample's basins, the candidates that one SQP
 step lifts highest, :func:`_auditions`, and the random samples, which only add spares there,
@@ -210,9 +211,9 @@ class _Problem:
     # polished again as extra candidates (a continuation in rho for Algorithms 2-3)
     warm: list = dataclasses.field(default_factory=list, repr=False)
     # seeds of Algorithm 1 that do not depend on rho, computed once per problem (Algorithms 2-3 run
-    # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum), with curved regions
-    # "curved-nominal" (its cheaper form for rho > 0, see _curved_nominal_seed) and, on planar faces,
-    # ("structural", cap) (see _structural_seed)
+    # Algorithm 1 many times on one problem): "nominal" (the fixed-contact optimum), for rho > 0 with curved
+    # regions "curved-nominal" and on planar faces "planar-nominal" (cheaper forms of it, see _nominal_key) and,
+    # on planar faces, ("structural", cap) (see _structural_seed)
     seeds: dict = dataclasses.field(default_factory=dict, repr=False)
     # planar faces: the constant data of graspkit._alg1_planar (the coefficient rows of every contact)
     faces: dict = dataclasses.field(default_factory=dict, repr=False)
@@ -231,6 +232,16 @@ def _patch(P: _Problem, i: int, rho: float):
     return pa
 
 
+def _normal_wrench_scale(g: Grasp) -> float:
+    """``wrench_terms(g).scale`` (the largest contact normal wrench, the unit of the tolerances), for spatial
+    contacts without forming every wrench basis: the same rows ``[n; r x n]`` and norms, so bit for bit."""
+    if any(c.dim != 3 for c in g.contacts):
+        return wrench_terms(g).scale
+    N = np.array([c.normal for c in g.contacts])
+    R = np.array([c.position for c in g.contacts])
+    return float(np.max(np.linalg.norm(np.hstack([N, np.cross(R, N)]), axis=1)))
+
+
 def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | None = None) -> _Problem:
     regions = list(regions)
     surf = tuple(reg if isinstance(reg, SurfaceRegion) else None for reg in regions)
@@ -244,7 +255,6 @@ def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | No
     g = grasp.reduced(kappa)
     # the frame at the nominal point (on a curved surface it varies over the region)
     fr = np.array([grasp.contacts[i].frame() if s is not None else reg.frame for i, (reg, s) in enumerate(zip(regions, surf))])
-    terms = wrench_terms(g)
     return _Problem(
         grasp=g,
         regions=tuple(regions),
@@ -255,7 +265,7 @@ def _problem(grasp: Grasp, regions: Sequence[Any], kappa: float, rho: float | No
         code=np.array([_CODES[c.model] for c in g.contacts]),
         mu=np.array([c.mu for c in g.contacts]),
         mu_s=np.array([c.mu_spin for c in g.contacts]),
-        scale=terms.scale,
+        scale=_normal_wrench_scale(g),
         surface_regions=surf,
     )
 
@@ -742,6 +752,19 @@ def _sphere_sample(n: int, rng: np.random.Generator) -> np.ndarray:
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
+_DETERMINISTIC_SAMPLES: dict[int, np.ndarray] = {}
+
+
+def _deterministic_sample(n: int) -> np.ndarray:
+    """The fixed sample of Algorithm 1 (``_sphere_sample(n, default_rng(20050404))``), formed once per size
+    (read-only)."""
+    hit = _DETERMINISTIC_SAMPLES.get(n)
+    if hit is None:
+        hit = _DETERMINISTIC_SAMPLES[n] = _sphere_sample(n, np.random.default_rng(20050404))
+        hit.flags.writeable = False
+    return hit
+
+
 # ----------------------------------------------------------------------------- results
 
 
@@ -855,13 +878,10 @@ def _check_rho(rho: Any, rho_U: float) -> float:
 
 def _nominal_closure(P: _Problem):
     """The force-closure test of the nominal grasp (``P.grasp`` is already reduced), with the polytope
-    starts alone and the strictly centred barrier path of its polish (``follow="strict"``): its motion
-    is Algorithm 1's nominal seed.  The faster predictor path of :func:`graspkit.closure.force_closure`
-    reaches the same maximum, but its motion differs by ~1e-9 along a flat maximum, and Algorithm 1's
-    SQP is that sensitive to a seed: on seeded grasp 78 at rho = 1.5 a lane then reaches a lower point
-    before it is dropped, no joint solve follows, and zeta* falls from -0.0666076 (the stronger
-    search's value) to -0.0678167; the strict path keeps the seeds Algorithm 1 was validated with
-    (bench/check_alg1_global.py), at 2-3 ms more on the wedge."""
+    starts alone and the strictly centred barrier path of its polish (``follow="strict"``): its value is
+    zeta*(0) and its motion Algorithm 1's answer at ``rho = 0``.  (It was also the nominal seed at
+    ``rho > 0`` on planar faces until the look-ahead spares made a cheaper one safe,
+    :func:`_planar_nominal_seed`.)"""
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, _follow="strict")
 
 
@@ -871,9 +891,8 @@ def _nominal_verdict(P: _Problem):
     verdict is that of :func:`_nominal_closure`, whose rounds only tighten the bracket further once the
     origin is inside, and the offset of the nearest facet only grows with them), and no polish (its
     ``zeta_star`` and ``motion`` are the best facet's: a lower bound).  Its motion seeds the check
-    (:func:`_planar_check`), which keeps it out of the seed cache of :func:`zeta_star`.  On the wedge
-    ~3 ms of CPU against 11.8; on force-closure random grasps up to ~5x less (seeded grasp 12: 83 ms
-    before)."""
+    (:func:`_planar_check`), in place of Algorithm 1's own nominal seed.  On the wedge ~3.5 ms of CPU against
+    10.7; on force-closure random grasps up to ~5x less (seeded grasp 12: 83 ms before)."""
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="none")
 
 
@@ -890,6 +909,31 @@ def _curved_nominal_seed(P: _Problem):
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="strict")
 
 
+def _nominal_key(P: _Problem, rho: float) -> str:
+    """The key in ``P.seeds`` of Algorithm 1's nominal seed at ``rho``: ``"nominal"`` (:func:`_nominal_closure`,
+    whose value is zeta*(0)) at ``rho = 0``; above, ``"curved-nominal"`` (:func:`_curved_nominal_seed`) with a
+    curved region and ``"planar-nominal"`` (:func:`_planar_nominal_seed`) on planar faces (the check of the
+    direct rho^s gives its own there, :func:`_planar_check`)."""
+    if rho == 0.0:
+        return "nominal"
+    return "curved-nominal" if P.curved else "planar-nominal"
+
+
+def _planar_nominal_seed(P: _Problem):
+    """On planar faces at ``rho > 0``: the force-closure test of the nominal grasp whose motion seeds Algorithm
+    1, its inner polytope refined only until the verdict is certified (``bracket_rtol=1``) and the best start
+    alone polished (``max_polish=1``), on the predictor path: 5.6 ms of CPU on the wedge against 10.7 for
+    :func:`_nominal_closure` (whose value stays zeta*(0)).
+
+    Planar faces took the strict seed until the look-ahead spares (``_LOOKAHEAD_SPARES``): the cheaper ones
+    lost grasp 215's maximum at 1.5 (a spare that reached it turned on the seed's last digits) and grasp 78's
+    at 1.5 (-0.0666076 -> -0.0678167, the predictor path).  With them, on the 786 cases of seeded grasps 0-259
+    at rho 0.5, 1.5, 2.5 and the wedge, this seed and the strict path with the same refinement (7.4 ms) gave the
+    strict seed's values to 5.6e-12 (none lower by more than 3.3e-12); the unpolished facet motion of
+    :func:`_nominal_verdict` (3.5 ms) did not: grasp 132 at 2.5 fell by 7.3e-4, to a lower local maximum."""
+    return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1)
+
+
 def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     """Planar faces: the unit motion attaining the structural :math:`\rho^s` search's minimum (no rows
     when no rotation is consistent below the cap), cached per cap in ``P.seeds``.
@@ -899,17 +943,20 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     of soft-linear and hard contacts (tests/test_rho_s_structural.py, seed 7) missed the maximum at
     rho = 2.92 > rho^s = 2.8959 and called the grasp force-closure.
 
-    :func:`zeta_star` computes it only where it can matter (``lazy_structural`` of :func:`_zeta`): the
-    candidates are screened without it first, and only when the best screened value (attained: a lower bound
-    of zeta*) is not clearly positive (``<= tolerance``) does it join them, at the end, so that the choice and
-    the run are those it always had.  Otherwise the answer is attained above the tolerance, the verdict this
+    :func:`zeta_star` computes it only where it can matter (``lazy_structural`` of :func:`_zeta`): the 64
+    deterministic candidates of highest upper bound are screened first (:func:`_clearly_positive`), and only
+    when none of their values (attained: lower bounds of zeta*) is clearly positive (``> tolerance``) does it
+    join the candidates, at the end, so that the choice and the run are those it always had.  (Checked after
+    the whole screening instead, the run repeats the screening wherever the grasp is force-closure: the
+    bisection of Algorithm 2 to 4e-9 on the wedge took 21 % more CPU, against 8 % with the probe.)  Otherwise
+    the answer is attained above the tolerance, the verdict this
     seed protects is proven without it, and its value did not need it: on the 786 cases of seeded grasps
     0-259 at rho 0.5, 1.5, 2.5 and the wedge, run without this seed, no positive value was lower by more than
     2.5e-12, and the four lower by more (up to 2.9e-2, grasp 35 at 2.5) are force-closure ones.  (Polished
     beside the answer instead, after a run without it, it did not restore the values of Table 1 of paper 003
     near rho^s: there it counts by knocking the nominal seed out of the distinct starts, so that a sampled
     start near it is polished.)  A first call on a grasp that is clearly not force-closure then skips the
-    structural search: the wedge's zeta*(4), 29 ms of CPU instead of 49.  The check of the direct rho^s
+    structural search (22 ms of CPU on the wedge).  The check of the direct rho^s
     (:func:`_planar_check`) keeps it among the candidates, as its verdicts were validated.  Curved regions
     have no such seed."""
     from . import _rho_s_structural as st
@@ -1048,7 +1095,8 @@ def _auditions(U: np.ndarray, pool: np.ndarray, taken: list[int]) -> list[int]:
     return [int(k) for k in pool]
 
 
-def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64, spares: int = 0):
+def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 64, spares: int = 0,
+            pre: tuple | None = None):
     r"""The starts of the local solves: the ``n_polish`` best distinct candidates ``U`` by the value
     :math:`h = \min_i g_i` of a screening inner maximisation; with ``spares`` (planar faces), also the
     first ``spares`` heads of the sample's basins (:func:`_basin_heads`) that are not among them and
@@ -1067,14 +1115,18 @@ def _screen(P: _Problem, U: np.ndarray, rho: float, n_polish: int, chunk: int = 
         return _screen_curved(P, U, rho, n_polish, chunk)
     D = _face_data(P)
     deep = n_polish + (_SCREEN_DEEP if spares else 0)
-    ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
+    # pre: the upper bounds and the first chunk's values, computed already (by the same calls on these rows)
+    ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1) if pre is None else pre[0]
     by_bound = np.argsort(-ub, kind="stable")
     h = np.full(len(U), -np.inf)
     done = 0
     while True:
         take = by_bound[done:done + chunk]
-        G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
-        h[take] = G.min(axis=1)
+        if done == 0 and pre is not None and len(pre[1]) == len(take):
+            h[take] = pre[1]
+        else:
+            G, _ = _faces.margins(D, U[take], rho, _SCREEN_GRID, _SCREEN_NEWTON)
+            h[take] = G.min(axis=1)
         done += len(take)
         chosen = _distinct_best(U, h, by_bound[:done], deep)
         if done == len(U) or (len(chosen) == deep and h[chosen[-1]] > ub[by_bound[done]]):
@@ -1270,20 +1322,43 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     return best, ends, [], "sample+sqp+joint"
 
 
-def _select(P: _Problem, rho: float, pool: list, n_polish: int, n_spares: int, random_starts: int):
+#: Planar faces: the candidates of highest upper bound whose screening value :func:`_clearly_positive` tries
+_POSITIVE_PROBES = 64
+
+
+def _clearly_positive(P: _Problem, U: np.ndarray, rho: float, tol: float) -> tuple[bool, tuple]:
+    r"""Planar faces: whether one of the ``_POSITIVE_PROBES`` rows of ``U`` (the deterministic candidates) of
+    highest closed-form upper bound of :math:`\min_i g_i` has a screening value (attained: a lower bound of
+    zeta*) above ``tol``; then zeta* > tol is proven, and Algorithm 1 runs without the structural seed
+    (:func:`_structural_seed`).  A probe, not the screening: where it finds none the seed joins the candidates,
+    as it always did.  Also returned: the upper bounds and the probes' screening values, which are the first
+    ones :func:`_screen` computes on these rows (``pre``: the same calls on the same rows)."""
+    D = _face_data(P)
+    ub = _faces.margin_upper_bounds(D, U, rho).min(axis=1)
+    top = np.argsort(-ub, kind="stable")[:_POSITIVE_PROBES]
+    G, _ = _faces.margins(D, U[top], rho, _SCREEN_GRID, _SCREEN_NEWTON)
+    h = G.min(axis=1)
+    return bool(h.max() > tol), (ub, h)
+
+
+def _select(P: _Problem, rho: float, pool: list, n_polish: int, n_spares: int, random_starts: int,
+            pre: tuple | None = None):
     """The candidates of :func:`_zeta` (``pool``: the deterministic sample, the random one if ``random_starts``,
-    then the seeds) stacked, and the indices of the starts, the spares and the auditions among them."""
+    then the seeds) stacked, and the indices of the starts, the spares and the auditions among them; ``pre``:
+    the first screening values of the deterministic candidates, from :func:`_clearly_positive`."""
     U = np.vstack(pool)
     if rho > 0.0 and not P.curved and n_spares > 0 and random_starts > 0:
         # the starts and spares of the deterministic candidates alone, then the random ones as spares only:
         # a seed can add a basin, never displace one (see _RANDOM_SPARES)
         det = np.vstack([pool[0]] + pool[2:])
-        chosen, spares, auds = _screen(P, det, rho, n_polish, spares=n_spares)
+        chosen, spares, auds = _screen(P, det, rho, n_polish, spares=n_spares, pre=pre)
         extra_spares = _random_spares(P, pool[1], rho, det[chosen + spares])
         return np.vstack([det, pool[1]]), chosen, spares + [len(det) + k for k in extra_spares], auds
+    if random_starts > 0:  # pre is of the deterministic candidates alone
+        pre = None
     if rho > 0.0 and not P.curved and n_spares > 0:
-        return (U, *_screen(P, U, rho, n_polish, spares=n_spares))
-    return U, _screen(P, U, rho, n_polish), [], []
+        return (U, *_screen(P, U, rho, n_polish, spares=n_spares, pre=pre))
+    return U, _screen(P, U, rho, n_polish, pre=pre), [], []
 
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
@@ -1293,21 +1368,22 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
     solves stop below it too; ``sqp_iter``: the SQP's iteration limit; ``n_spares``: spare SQP starts
     from the sample's basins (``_SPARE_STARTS`` when None; :func:`_screen`, :func:`_planar_polish`);
-    ``lazy_structural`` (planar faces): the structural seed only where no screened candidate is clearly
-    positive (:func:`_structural_seed`), else always."""
+    ``lazy_structural`` (planar faces): the structural seed only where no probe of the candidates is clearly
+    positive (:func:`_clearly_positive`, :func:`_structural_seed`), else always."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
     for k, v in _SEED_CACHE.get(key, {}).items():
         P.seeds.setdefault(k, v)
-    nkey = "curved-nominal" if P.curved and rho > 0.0 else "nominal"
+    nkey = _nominal_key(P, rho)
     if nkey not in P.seeds:
         # P.grasp is already reduced; the polytope starts alone (no extra random start, as rho_s): the same motion
         # to rounding on every grasp checked (bench/check_alg1_seeds.py --nominal-random-starts 0)
-        P.seeds[nkey] = (_curved_nominal_seed(P) if nkey == "curved-nominal" else _nominal_closure(P)).motion[None]
+        P.seeds[nkey] = {"curved-nominal": _curved_nominal_seed, "planar-nominal": _planar_nominal_seed,
+                         "nominal": _nominal_closure}[nkey](P).motion[None]
     # the rho-dependent candidates (the structural seed is cached in P.seeds, so before the cache update); with
-    # ``lazy_structural`` (planar faces) the structural seed joins them only where no screened candidate is
-    # clearly positive (see _structural_seed)
+    # ``lazy_structural`` (planar faces) the structural seed joins them only where no probe is clearly positive
+    # (see _structural_seed)
     lazy = lazy_structural and rho > 0.0 and not P.curved
     extra = None if rho == 0.0 or lazy else _axis_seeds(P, rho) if P.curved else _structural_seed(P, rho)
     _update_seed_cache(key, P)
@@ -1317,20 +1393,21 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
         u = P.seeds["nominal"][0]
         G, X = _margins(P, u[None], 0.0)
         return _result(P, rho, tol, u, float(G.min()), G[0], X[0], "force-closure")
-    pool = [_sphere_sample(samples, np.random.default_rng(20050404))]  # fixed: the deterministic sample
+    pool = [_deterministic_sample(samples)]  # fixed: the deterministic sample
     if random_starts > 0:
         pool.append(_sphere_sample(random_starts, np.random.default_rng(seed)))
     pool += [P.seeds[nkey]] + ([] if extra is None else [extra])
-    n_spares = _SPARE_STARTS if n_spares is None else n_spares
-    U, chosen, spares, auds = _select(P, rho, pool, n_polish, n_spares, random_starts)
+    pre = None
     if lazy:
-        # the best screened candidate's value is attained (a lower bound of zeta*): where it is not clearly
-        # positive, the structural seed joins the candidates (at the end, as without lazy_structural)
-        G, _ = _faces.margins(_face_data(P), U[chosen[:1]], rho, _SCREEN_GRID, _SCREEN_NEWTON)
-        if not float(G.min()) > tol:
+        positive, pre = _clearly_positive(P, np.vstack([pool[0]] + pool[1 + (random_starts > 0):]), rho, tol)
+        if not positive:
+            # no candidate shown clearly positive: the structural seed joins them (at the end, as without
+            # lazy_structural)
             pool.append(_structural_seed(P, rho))
             _update_seed_cache(key, P)
-            U, chosen, spares, auds = _select(P, rho, pool, n_polish, n_spares, random_starts)
+            pre = None
+    n_spares = _SPARE_STARTS if n_spares is None else n_spares
+    U, chosen, spares, auds = _select(P, rho, pool, n_polish, n_spares, random_starts, pre)
     best = None
     ends: list[np.ndarray] = []
     starts = [U[k] for k in chosen]
@@ -1673,9 +1750,9 @@ _PLANAR_CHECK_SQP_ITER = 15
 def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndarray,
                   motion: np.ndarray | None, zero_rtol: float) -> RobustnessResult:
     r"""Algorithm 1 (:func:`_zeta` with the caller's settings ``zkw``, ``max_iter`` at most
-    ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two
-    rho-independent seeds given instead of recomputed: ``nominal`` (in place of :func:`_nominal_closure`'s
-    motion, 12 ms on the wedge: the unpolished motion of the direct method's nominal test
+    ``_PLANAR_CHECK_MAX_ITER``) at ``rho`` on planar faces, its two rho-independent seeds given instead of
+    recomputed: ``nominal`` (in place of :func:`_planar_nominal_seed`'s motion, formerly
+    :func:`_nominal_closure`'s, 12 ms on the wedge: the unpolished motion of the direct method's nominal test
     :func:`_nominal_verdict`; with it, with the strict one or with a one-facet polish, the check gave the
     same values, rounds and notes on seeded grasps 0-299 at kappa 1 and 2; without a nominal seed also, but it
     then missed a too-high value of a weak search, seeded grasp 24 with 8 and 20 sphere samples) and, in place
@@ -1701,7 +1778,7 @@ def _planar_check(P: _Problem, rho: float, zkw: dict[str, Any], nominal: np.ndar
     skey = ("structural", 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho))
     key = _seed_key(P)
     cached = _SEED_CACHE.get(key, {})
-    given = {k: v for k, v in (("nominal", nominal[None]), (skey, None if motion is None else motion[None]))
+    given = {k: v for k, v in ((_nominal_key(P, rho), nominal[None]), (skey, None if motion is None else motion[None]))
              if v is not None and k not in P.seeds}
     before = {k: (k in cached, cached.get(k)) for k in given}
     P.seeds.update(given)

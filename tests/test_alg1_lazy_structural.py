@@ -89,3 +89,16 @@ def test_force_closure_answers_keep_the_seed(monkeypatch, index, rho):
     assert lazy == eager
     assert lazy > without + 5e-4
     R._SEED_CACHE.clear()
+
+
+def test_the_probe_values_are_the_screenings_first_ones():
+    # _clearly_positive's upper bounds and probe values, given to _screen (pre), change nothing of its choice
+    g = load_grasp_file(EXAMPLES / "wedge.yaml")
+    grasp, regs = R._resolve(g)
+    for rho in (4.0, 2.0):
+        P = R._problem(grasp, regs, 1.0, rho)
+        U = np.vstack([R._deterministic_sample(1500), R._planar_nominal_seed(P).motion[None]])
+        positive, pre = R._clearly_positive(P, U, rho, 1e-9 * P.scale)
+        assert positive == (rho == 4.0)
+        assert len(pre[1]) == R._POSITIVE_PROBES and pre[1].max() <= zeta_star(g, rho).zeta_star
+        assert R._screen(P, U, rho, 6, spares=3, pre=pre) == R._screen(P, U, rho, 6, spares=3)

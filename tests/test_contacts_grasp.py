@@ -156,3 +156,28 @@ def test_mixed_dimensions_rejected():
 def test_model_enum_roundtrip():
     assert [m.value for m in ContactModel] == ["frictionless", "hard", "soft_linear", "soft_elliptic"]
     assert ContactModel("hard").force_dim(2) == 2 and ContactModel("soft_linear").force_dim(3) == 4
+
+
+def test_cross3_and_the_wrench_basis_are_numpys_cross_bit_for_bit():
+    # contacts._cross3 replaces np.cross in tangent_frame and wrench_basis for speed: the same values,
+    # signed zeros included (integer-valued inputs give exact zeros of either sign)
+    from graspkit.contacts import Contact, ContactModel, _cross3
+
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        a = rng.integers(-2, 3, size=3) * rng.choice([1.0, -1.0, 0.5])
+        b = rng.normal(size=3) * 10.0 ** rng.integers(-6, 6)
+        for x, y in ((a, b), (b, a), (a, np.round(b))):
+            got, ref = _cross3(x, y), np.cross(x, y)
+            assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref))
+    models = list(ContactModel)
+    for _ in range(300):
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        c = Contact(rng.normal(size=3) * 30, n, models[int(rng.integers(len(models)))], 0.3, 0.1)
+        frame = c.frame()
+        forces = frame[:, : min(c.q, 3)]
+        ref = np.vstack([forces, np.cross(c.position, forces.T).T])
+        if c.q == 4:
+            ref = np.column_stack([ref, np.r_[0.0, 0.0, 0.0, c.normal]])
+        assert np.array_equal(c.wrench_basis(), ref)

@@ -129,3 +129,22 @@ def test_rho_zero_is_the_certified_force_closure_quality(name):
         vals = np.array([attained(grasp, u, np.array([c.position for c in grasp.contacts]), kappa).min() for u in U[::20]])
         assert vals.max() <= res.zeta_star + 1e-12
         assert attained(grasp, res.motion, res.worst_contacts, kappa).min() == pytest.approx(res.zeta_star, abs=1e-12)
+
+
+@pytest.mark.parametrize("dim", [3, 2])
+def test_normal_wrench_scale_is_that_of_the_wrench_terms(dim):
+    # robustness._problem's tolerance unit without forming every wrench basis: bit for bit the scale of
+    # graspkit._wrench_sets.wrench_terms (every contact model, reduced friction; planar contacts fall back)
+    from graspkit._wrench_sets import wrench_terms
+    from graspkit.testing import random_grasp
+
+    rng = np.random.default_rng(41)
+    for _ in range(60):
+        g = random_grasp(rng, dim=dim).reduced(1.7)
+        assert robustness._normal_wrench_scale(g) == wrench_terms(g).scale
+
+
+def test_deterministic_sample_is_formed_once_and_read_only():
+    a = robustness._deterministic_sample(1500)
+    assert np.array_equal(a, robustness._sphere_sample(1500, np.random.default_rng(20050404)))
+    assert robustness._deterministic_sample(1500) is a and not a.flags.writeable
