@@ -19,8 +19,8 @@ Measured (2026-12-15; 20 seeds each; grasps 0-59 and 100-259 at 1.5, 0-259 at 2.
   spreads (the values of seed 0 on the 786-case set unchanged): 157 at 2.5 reaches 1.6710587 from all 20 seeds; 215 at
   1.5 from 9 (0, 4, 5, 7, 9, 11, 12, 17, 19); 104 at 1.5 gives 9.676e-4 from seed 5, above the stronger
   search's 8.50e-4 (the others 0: a flat ridge);
-* with the look-ahead spares too (robustness._LOOKAHEAD_SPARES, 2026-12-15, 52efd5a; and the structural seed
-  only where no screened candidate is clearly positive), one spread: 215 at 1.5 reaches -0.3704337 from all
+* with the look-ahead spares too (robustness._LOOKAHEAD_SPARES; 277b98f, with the structural seed only where
+  no probed candidate is clearly positive and the cheaper planar nominal seed), one spread: 215 at 1.5 reaches -0.3704337 from all
   20 seeds (and without random starts); 104 at 1.5 gives 1.1445e-3 from seed 5 and 0 from the other 19 (its
   positive maximum lies in a narrow basin beside a ridge of value 0 where two hard contacts are at rest: the
   sample points within 0.27-0.5 rad of seed 5's answer all ascend to the ridge).  CPU of the 480 cases with

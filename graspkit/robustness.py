@@ -902,10 +902,8 @@ def _curved_nominal_seed(P: _Problem):
     but the inner polytope refined only until it certifies the verdict (``bracket_rtol=1``) and the best
     start alone polished (``max_polish=1``).  On the pipe its motion is the strict one's to 4e-16, in 5.8 ms
     of CPU against 14.5, and zeta* of 183 cold curved cases (the pipe at 4 radii, the random grasps 0-59 of
-    tests/test_rho_s_curved.py at 0.5, 1.5 and 3) moved by at most 1.7e-16.  Planar faces keep the strict
-    seed: with this one Algorithm 1 lost seeded grasp 215's maximum at rho = 1.5 (by 8.7e-3; its basin is
-    reached by a spare start that turns on the seed's last digits).  ``zeta*(0)`` is the strict test's
-    value everywhere."""
+    tests/test_rho_s_curved.py at 0.5, 1.5 and 3) moved by at most 1.7e-16.  Planar faces have their own
+    cheaper seed (:func:`_planar_nominal_seed`).  ``zeta*(0)`` is the strict test's value everywhere."""
     return force_closure(_grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=1.0, max_polish=1, _follow="strict")
 
 
