@@ -944,19 +944,18 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     :func:`zeta_star` computes it only where it can matter (``lazy_structural`` of :func:`_zeta`): the 64
     deterministic candidates of highest upper bound are screened first (:func:`_clearly_positive`), and only
     when none of their values (attained: lower bounds of zeta*) is clearly positive (``> tolerance``) does it
-    join the candidates, at the end, so that the choice and the run are those it always had.  (Checked after
-    the whole screening instead, the run repeats the screening wherever the grasp is force-closure: the
-    bisection of Algorithm 2 to 4e-9 on the wedge took 21 % more CPU, against 8 % with the probe.)  Otherwise
-    the answer is attained above the tolerance, the verdict this
-    seed protects is proven without it, and its value did not need it: on the 786 cases of seeded grasps
-    0-259 at rho 0.5, 1.5, 2.5 and the wedge, run without this seed, no positive value was lower by more than
-    2.5e-12, and the four lower by more (up to 2.9e-2, grasp 35 at 2.5) are force-closure ones.  (Polished
-    beside the answer instead, after a run without it, it did not restore the values of Table 1 of paper 003
-    near rho^s: there it counts by knocking the nominal seed out of the distinct starts, so that a sampled
-    start near it is polished.)  A first call on a grasp that is clearly not force-closure then skips the
-    structural search (22 ms of CPU on the wedge).  The check of the direct rho^s
-    (:func:`_planar_check`) keeps it among the candidates, as its verdicts were validated.  Curved regions
-    have no such seed."""
+    join the candidates, at the end, so that the choice and the run are those it always had.  Otherwise the
+    answer is attained above the tolerance, the verdict this seed protects is proven without it, and its
+    value did not need it: on the 786 cases of seeded grasps 0-259 at rho 0.5, 1.5, 2.5 and the wedge, run
+    without this seed, no positive value was lower by more than 2.5e-12, and the four lower by more (up to
+    2.9e-2, grasp 35 at 2.5) are force-closure ones.  A first call on a grasp that is clearly not
+    force-closure then skips the structural search (22 ms of CPU on the wedge).  Two variants were dropped:
+    checked after the whole screening, the run repeats the screening wherever the grasp is force-closure
+    (the bisection of Algorithm 2 to 4e-9 on the wedge: +21 % of CPU against the eager seed, +10-14 % with
+    the probe); polished beside the answer after a run without it, the seed did not restore the values of
+    Table 1 of paper 003 near rho^s (there it counts by knocking the nominal seed out of the distinct starts,
+    so that a sampled start near it is polished).  The check of the direct rho^s (:func:`_planar_check`)
+    keeps it among the candidates, as its verdicts were validated.  Curved regions have no such seed."""
     from . import _rho_s_structural as st
 
     rho_U = rho_upper(P.regions)
