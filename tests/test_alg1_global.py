@@ -62,11 +62,12 @@ def test_n_polish_must_be_a_positive_integer(bad):
         zeta_star(seeded_planar_face_grasp(3), 1.0, n_polish=bad)
 
 
-def test_nominal_seed_on_the_validated_path_reaches_grasp_78():
-    # grasp 78 at rho 1.5 (bench/check_alg1_global.py --grasps 60-99): with the nominal seed of force_closure's
-    # faster predictor path (its motion 2.4e-9 from the strictly centred path's, the same flat maximum) a lane
-    # reached a lower point before it was dropped and zeta_star returned -0.0678167; the seed of the strict
-    # path (graspkit.robustness._nominal_closure) reaches the stronger search's maximum
+def test_grasp_78_reaches_the_stronger_search_with_the_predictor_path_seed():
+    # grasp 78 at rho 1.5 (bench/check_alg1_global.py --grasps 60-99): before the look-ahead spares, the nominal
+    # seed of force_closure's faster predictor path (its motion 2.4e-9 from the strictly centred path's, the
+    # same flat maximum) let a lane reach a lower point before it was dropped, and zeta_star returned
+    # -0.0678167; the planar nominal seed at rho > 0 is now that path's (graspkit.robustness._planar_nominal_seed,
+    # one polish), and the stronger search's maximum is reached
     from graspkit import robustness as R
     from graspkit.closure import force_closure
 
@@ -74,9 +75,11 @@ def test_nominal_seed_on_the_validated_path_reaches_grasp_78():
     grasp, regs = R._resolve(g)
     P = R._problem(grasp, regs, 1.0, 1.5)
     fast = force_closure(R._grasp_at(P, P.r0), 1.0, random_starts=0)
-    seed = R._nominal_closure(P)
-    assert seed.zeta_star == pytest.approx(fast.zeta_star, abs=1e-12)  # the same maximum
-    assert 1e-10 < np.linalg.norm(seed.motion - fast.motion) < 1e-7
+    strict = R._nominal_closure(P)
+    seed = R._planar_nominal_seed(P)
+    assert seed.zeta_star == pytest.approx(strict.zeta_star, abs=1e-12)  # the same maximum
+    assert 1e-10 < np.linalg.norm(strict.motion - fast.motion) < 1e-7
+    assert np.linalg.norm(seed.motion - strict.motion) > 1e-10  # not the strict path's motion
     strong, _ = strong_planar_zeta_star(g, 1.5)
     assert strong == pytest.approx(-0.0666076, abs=1e-6)
     res = zeta_star(g, 1.5)
