@@ -24,7 +24,10 @@ Measured (2026-12-15; 20 seeds each; grasps 0-59 and 100-259 at 1.5, 0-259 at 2.
   20 seeds (and without random starts); 104 at 1.5 gives 1.1445e-3 from seed 5 and 0 from the other 19 (its
   positive maximum lies in a narrow basin beside a ridge of value 0 where two hard contacts are at rest: the
   sample points within 0.27-0.5 rad of seed 5's answer all ascend to the ridge).  CPU of the 480 cases with
-  20 seeds: about 1,350 s on one core.
+  20 seeds: about 1,350 s on one core;
+* with the escape from the zero plateau (robustness._small_value_escape; this session), no spread: 104 at 1.5
+  gives 1.3595813e-3 from all 20 seeds (above seed 5's former 1.1445e-3: the maximum, checked against the
+  fixed-rotation convex program by clarabel, tests/test_alg1_escape.py); 1,254 s of CPU.
 
 Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/check_alg1_seed_spread.py --grasps 100-159 --rho 2.5
 """

@@ -19,6 +19,10 @@ The cost is that of the branch and bound: a few solves far below :math:`\rho^s`,
 the wedge of Example 1, :math:`\rho^s = 2.5`: tens of solves at ``rho = 1``, hundreds at 2, thousands
 at 2.49); ``certify_budget`` bounds it, and the verdict is then reported unproven.  Curved regions have
 no such bound (their normal varies over the region) and are refused.
+
+A positive value is bracketed as well (:func:`_value_certified`): :mod:`graspkit._alg1_value_bound` bounds
+:math:`\zeta^*` from above by a branch and bound over the rotation directions to the same relative
+tolerance, and where it attains more than Algorithm 1 did, that motion, polished, is the answer.
 """
 
 from __future__ import annotations
@@ -68,6 +72,29 @@ def _seed_directions(P, res) -> np.ndarray:
     return np.array(keep).reshape(-1, 3)
 
 
+def _value_certified(P, rho: float, res, rtol: float, budget: int):
+    """A positive ``res`` with its value bracketed (:func:`graspkit._alg1_value_bound.value_bracket`):
+    ``zeta_upper`` and ``value_certified`` set, the bracket appended to ``certificate``; where the branch and
+    bound attains more than Algorithm 1 did, that motion polished (the SQP, the joint solver from a small
+    starting weight: :func:`graspkit.robustness._small_value_escape`) becomes the answer ("+certify")."""
+    from . import _alg1_value_bound as vb
+
+    b = vb.value_bracket(P, rho, res.zeta_star, res.motion, rtol=rtol, max_solves=budget)
+    if b.lower > res.zeta_star + res.tolerance:
+        G, X = rb._margins(P, b.motion[None], rho)
+        cand = (b.motion, float(G.min()), G[0], X[0])
+        best, _, _, _ = rb._planar_polish(P, rho, b.motion[None])
+        if best is not None and best[1] > cand[1]:
+            cand = best
+        cand, _ = rb._small_value_escape(P, rho, cand, res.tolerance, "", probe=False)
+        res = rb._result(P, rho, res.tolerance, *cand, res.method + "+certify")
+    upper = max(b.upper, res.zeta_star)
+    done = b.converged and upper <= res.zeta_star * (1.0 + rtol)
+    return dataclasses.replace(res, zeta_upper=upper, value_certified=done, certificate=(
+        f"; zeta* <= {upper:.9e} (branch and bound over rotation directions, {b.solves} programs"
+        + ("" if done else ", budget reached before the relative tolerance") + ")"))
+
+
 def certified(P, rho: float, res, rtol: float, budget: int):
     """``res`` (a :class:`graspkit.robustness.RobustnessResult` of ``P`` at ``rho``) with its verdict
     proven, or corrected (module docstring); ``rtol`` and ``budget`` go to the branch and bound."""
@@ -75,11 +102,13 @@ def certified(P, rho: float, res, rtol: float, budget: int):
     from . import _rho_s_structural as st
 
     tol = res.tolerance
+    if res.zeta_star > tol and rho > 0.0:
+        res = _value_certified(P, rho, res, rtol, budget)
     if res.zeta_star >= -tol:
         ok, zmin = _attained(P, rho, res)
-        return dataclasses.replace(res, verdict_certified=ok, certificate=(
-            f"attained: min_i zeta_i = {zmin:.6e} at the returned motion and contacts" if ok else
-            f"not proven: the returned point gives min_i zeta_i = {zmin:.6e}"))
+        text = (f"attained: min_i zeta_i = {zmin:.6e} at the returned motion and contacts" if ok else
+                f"not proven: the returned point gives min_i zeta_i = {zmin:.6e}")
+        return dataclasses.replace(res, verdict_certified=ok, certificate=text + res.certificate)
     fc0 = force_closure(rb._grasp_at(P, P.r0), 1.0, random_starts=0)
     if not fc0.force_closure:  # pragma: no cover - zeta*(rho) >= zeta*(0): Algorithm 1 cannot say otherwise
         return dataclasses.replace(res, verdict_certified=False,

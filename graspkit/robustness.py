@@ -138,7 +138,14 @@ against -0.200266); the joint solver reaches -0.1893647 by default (``tests/test
 Its *verdict* can be proven on planar faces: ``zeta_star(..., certify=rtol)`` proves force closure by a
 certified lower bound :math:`\rho^s \ge \rho` (branch and bound over rotation directions) and the
 opposite verdict by the attained point, and corrects the answer when the branch and bound meets a
-consistent motion that the search missed (:mod:`graspkit._alg1_certificate`).
+consistent motion that the search missed (:mod:`graspkit._alg1_certificate`).  A positive *value* is
+bracketed too: ``zeta_upper`` is a certified upper bound from a branch and bound over the rotation
+directions, where eq. (40) with the rotation direction fixed is a second-order-cone program
+(:mod:`graspkit._alg1_value_bound`; the wedge of Example 1 at ``rho = 4`` to a relative 1e-6 in about 1,500
+programs).  Near zero, where rotations about an axis through two hard contacts' regions leave both at rest
+on a plateau of value 0, a value within ``[-tolerance, 1e-3 x scale]`` is searched again from the positive
+points of those fixed-rotation programs over the structural sample of directions
+(:func:`_small_value_escape`).
 
 References
 ----------
@@ -816,7 +823,14 @@ class RobustnessResult:
         With ``certify`` on a force-closure verdict: the certified lower bound of :math:`\rho^s`
         reached (``nan`` otherwise).
     certificate : str
-        With ``certify``: how the verdict was proven, or why not.
+        With ``certify``: how the verdict was proven, or why not (and, for a positive value, its bracket).
+    zeta_upper : float
+        With ``certify`` on planar faces and a positive value: a certified upper bound of :math:`\zeta^*`
+        (branch and bound over the rotation directions, :mod:`graspkit._alg1_value_bound`), so that
+        ``zeta_star <= zeta* <= zeta_upper``; ``nan`` otherwise.
+    value_certified : bool or None
+        With ``certify`` and a positive value: whether ``zeta_upper <= (1 + certify) zeta_star`` was reached
+        within ``certify_budget`` programs (``None`` otherwise).
     """
 
     zeta_star: float
@@ -836,6 +850,8 @@ class RobustnessResult:
     verdict_certified: bool | None = None
     rho_s_lower: float = math.nan
     certificate: str = ""
+    zeta_upper: float = math.nan
+    value_certified: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -856,6 +872,8 @@ class RobustnessResult:
             "verdict_certified": self.verdict_certified,
             "rho_s_lower": float(self.rho_s_lower) if math.isfinite(self.rho_s_lower) else None,
             "certificate": self.certificate,
+            "zeta_upper": float(self.zeta_upper) if math.isfinite(self.zeta_upper) else None,
+            "value_certified": self.value_certified,
         }
 
 
@@ -958,8 +976,7 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     keeps it among the candidates, as its verdicts were validated.  Curved regions have no such seed."""
     from . import _rho_s_structural as st
 
-    rho_U = rho_upper(P.regions)
-    cap = 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho)
+    cap = _structural_cap(P, rho)
     hit = P.seeds.get(("structural", cap))
     if hit is None:
         D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
@@ -970,7 +987,14 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
         else:
             hit = np.zeros((0, 6))
         P.seeds[("structural", cap)] = hit
+        P.seeds[("structural_value", cap)] = float(res.value)  # the search's rho^s (inf: none below the cap)
     return hit
+
+
+def _structural_cap(P: _Problem, rho: float) -> float:
+    """The cap of :func:`_structural_seed`'s search: 1.05 rho_U (4.2 rho on unbounded planes)."""
+    rho_U = rho_upper(P.regions)
+    return 1.05 * (rho_U if math.isfinite(rho_U) else 4.0 * rho)
 
 
 #: The rho-independent seeds of Algorithm 1 (P.seeds: the nominal fixed-contact optimum and, on planar
@@ -1319,6 +1343,112 @@ def _planar_polish(P: _Problem, rho: float, starts: np.ndarray, band: bool = Tru
     return best, ends, [], "sample+sqp+joint"
 
 
+#: Planar faces: :func:`_small_value_escape` runs where Algorithm 1's value lies in [-tolerance, this x scale].
+_ESCAPE_BAND = 1e-3
+#: ... the starting barrier weight (relative to the scale) of its joint solves: small, so that the central path
+#: does not smooth away a maximum of the value's own size (seeded grasp 104 at rho 1.5: from the same start,
+#: 1e-4, the joint solver's default _JOINT_TAU0, ends on the zero plateau; 1e-5 to 1e-7 reach 1.3595813e-3)
+_ESCAPE_TAU0 = 1e-6
+#: ... the probe's positive directions it polishes (the best by their value at rho)
+_ESCAPE_STARTS = 4
+#: ... the rotation directions of the probe: the structural search's sample (graspkit._rho_s_structural.search)
+_ESCAPE_SAMPLES, _ESCAPE_CIRCLE_POINTS = 300, 48
+
+
+def _structural_data(P: _Problem):
+    """The data of graspkit._rho_s_structural for P's planar contacts, computed once per problem."""
+    from . import _rho_s_structural as st
+
+    D = P.faces.get("structural")
+    if D is None:
+        D = P.faces["structural"] = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    return D
+
+
+def _escape_probe(P: _Problem, rho: float) -> np.ndarray:
+    r"""Planar faces: unit motions of the convex problems of the rotation directions (the structural sample of
+    :func:`graspkit._rho_s_structural.search`) that admit a consistent motion within ``rho``: for each direction
+    :math:`\hat\varphi` with :math:`v(\hat\varphi) \le \rho` the strictly feasible point of
+    :func:`graspkit._rho_s_structural.solve_v` (every :math:`\zeta_i > 0` at a radius below ``rho``), as a motion
+    ``(epsilon, phi) / |.|`` (K, 6).  The directions the closed-form lower bounds put above ``rho`` are not
+    solved."""
+    from . import _rho_s_structural as st
+
+    D = _structural_data(P)
+    cap = rho / D.L
+    PH = np.vstack([st.fibonacci_sphere(_ESCAPE_SAMPLES), st.normal_circles(D, _ESCAPE_CIRCLE_POINTS)])
+    todo = (st.relaxed_lower_bound(D, PH) <= cap) & \
+        (st.friction_lower_bound(D, PH, relax=3 * D.nu * st.TAU_STALL) <= cap)
+    if not todo.any():
+        return np.zeros((0, 6))
+    sol = st.solve_v(D, PH[todo], cap, tau_min=1e-6)
+    ok = np.isfinite(sol.v)
+    U = np.hstack([sol.eps[ok] * D.L - np.cross(sol.phi[ok], D.c), sol.phi[ok]])
+    return U / np.linalg.norm(U, axis=1, keepdims=True)
+
+
+def _small_value_escape(P: _Problem, rho: float, best: tuple, tol: float, method: str,
+                        probe: bool = True, known: Sequence[np.ndarray] = ()) -> tuple[tuple, str]:
+    r"""Planar faces: Algorithm 1's best ``(u, value, g, x)`` when its value lies near zero
+    (``[-tol, _ESCAPE_BAND * scale]``), searched again; returns (best, method).
+
+    Near zero the landscape of :math:`\min_i g_i` has flat plateaus: a rotation about an axis through two
+    hard contacts' regions leaves both at rest, :math:`g_i = 0`, over an open set of motions, and a positive
+    maximum can sit in a narrow basin beside it.  On seeded grasp 104 at rho 1.5 the SQP and the joint solver
+    end on the plateau (value 0, "marginal") from 19 of 20 seeds; seed 5 reached 1.1445e-3; the maximum is
+    1.3595813e-3 (tests/test_alg1_escape.py: the fixed-rotation conic problem, solved by clarabel and
+    maximised over the rotation direction, attains it).  Two things miss it: the basin is too narrow for the
+    sample (below 0.27 rad), and the joint solver's starting weight (``_JOINT_TAU0``, 1e-4 of the scale)
+    smooths away a maximum smaller than its barrier gap, so that from a start inside the basin it still
+    descends to the plateau.  So:
+
+    * where the value is within ``tol`` of zero (the plateau), the probe (:func:`_escape_probe`): for each
+      rotation direction of the structural sample the fixed-rotation problem is convex
+      (:mod:`graspkit._rho_s_structural`), and its strictly feasible point below ``rho`` is a motion with every
+      margin positive where one exists; on grasp 104, 1 of the 348 directions (1.2 degrees from the
+      maximum's); the joint solver then starts from the ``_ESCAPE_STARTS`` best probe motions whose value
+      exceeds ``tol``;
+    * where the value is positive (seed 5's 1.1445e-3 on grasp 104), the joint solver from ``best`` itself;
+    * the joint solves start at the weight ``_ESCAPE_TAU0``, and a lane that reaches a motion of ``known``
+      (the SQP's converged end points: a smooth local maximum, where the joint solver ends where it starts)
+      is dropped after its first stage (on the wedge at rho = 3, 0.0185 inside the band: the escape costs
+      6 ms of the call's 60 instead of 70);
+    * the exact inner maxima at their ends; the best replaces ``best`` when higher.
+
+    Values are attained, so the escape can only raise the answer (a marginal or negative value turns
+    positive only where a consistent motion with every margin positive is found).  ``probe=False``: no
+    probe.  The probe is skipped, too, where the structural search of this call (:func:`_structural_seed`)
+    put rho^s above ``rho``: then no direction of its sample admits a consistent motion within ``rho`` (on
+    the wedge the bisection of Algorithm 2 to 4e-9 meets several values within the tolerance below
+    rho^s = 2.5, and the probe costs ~30 ms at each).  On the 786-case set (seeded grasps 0-259 at rho
+    0.5, 1.5 and 2.5, the wedge at 6 radii) only grasp 104 at 1.5 changed (0 -> 1.3595813e-3)."""
+    G, X = np.zeros((0, len(P.r0))), np.zeros((0, len(P.r0), 2))
+    v_s = P.seeds.get(("structural_value", _structural_cap(P, rho)))
+    if best[1] > tol or (v_s is not None and rho < v_s):
+        probe = False
+    U = _escape_probe(P, rho) if probe else np.zeros((0, 6))
+    if len(U):
+        G, X = _margins(P, U, rho)
+    h = G.min(axis=1) if len(U) else np.zeros(0)
+    pick = [int(k) for k in np.argsort(-h, kind="stable")[:_ESCAPE_STARTS] if h[k] > tol]
+    starts = [(U[k], X[k]) for k in pick]
+    if best[1] > tol:
+        starts.insert(0, (best[0], best[3]))
+    if not starts:
+        return best, method
+    ends = [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), np.array([u for u, _ in starts]),
+                                                          np.array([x for _, x in starts]), rho, P.scale,
+                                                          tau0=_ESCAPE_TAU0, bar=best[1], known=known)
+            if r is not None]
+    if not ends:
+        return best, method
+    G, X = _margins(P, np.array(ends), rho)
+    k = int(np.argmax(G.min(axis=1)))
+    if float(G[k].min()) > best[1]:
+        return (ends[k], float(G[k].min()), G[k], X[k]), method + "+escape"
+    return best, method
+
+
 #: Planar faces: the candidates of highest upper bound whose screening value :func:`_clearly_positive` tries
 _POSITIVE_PROBES = 64
 
@@ -1360,13 +1490,16 @@ def _select(P: _Problem, rho: float, pool: list, n_polish: int, n_spares: int, r
 
 def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_starts: int, n_polish: int,
           max_iter: int, marginal_tol: float, joint_band: bool = True, floor: float = -math.inf,
-          sqp_iter: int = 60, n_spares: int | None = None, lazy_structural: bool = True) -> RobustnessResult:
+          sqp_iter: int = 60, n_spares: int | None = None, lazy_structural: bool = True,
+          escape: bool = True) -> RobustnessResult:
     """Algorithm 1 on problem ``P`` at ``rho`` (see :func:`zeta_star`); ``joint_band=False`` skips the
     joint solves from the starts the SQP drops (``_JOINT_BAND``; planar faces); ``floor``: the joint
     solves stop below it too; ``sqp_iter``: the SQP's iteration limit; ``n_spares``: spare SQP starts
     from the sample's basins (``_SPARE_STARTS`` when None; :func:`_screen`, :func:`_planar_polish`);
     ``lazy_structural`` (planar faces): the structural seed only where no probe of the candidates is clearly
-    positive (:func:`_clearly_positive`, :func:`_structural_seed`), else always."""
+    positive (:func:`_clearly_positive`, :func:`_structural_seed`), else always; ``escape`` (planar faces): a
+    value near zero is searched again from the positive directions of the rotations' convex problems
+    (:func:`_small_value_escape`)."""
     tol = marginal_tol * P.scale
     # the rho-independent seeds are shared by calls on the same data
     key = _seed_key(P)
@@ -1424,6 +1557,8 @@ def _zeta(P: _Problem, rho: float, *, seed: int | None, samples: int, random_sta
     for u, val, g, x in results:
         if best is None or val > best[1]:
             best = (u, val, g, x)
+    if escape and rho > 0.0 and not P.curved and -tol <= best[1] <= _ESCAPE_BAND * P.scale:
+        best, method = _small_value_escape(P, rho, best, tol, method, known=ends)
     u, val, g, x = best  # type: ignore[misc]
     if P.curved and rho > 0.0 and all(float(u @ w) < math.cos(1e-3) for w in P.warm):
         P.warm.append(u)
@@ -1523,9 +1658,12 @@ def zeta_star(
         ``RobustnessResult.verdict_certified``);
         the value is the relative resolution of the branch and bound over rotation directions
         (:func:`graspkit._rho_s_bound.certify`, e.g. ``1e-3``).  Milliseconds to seconds: the cost grows
-        as ``rho`` approaches :math:`\rho^s` from below.
+        as ``rho`` approaches :math:`\rho^s` from below.  A positive value is also bracketed to this
+        relative tolerance (``zeta_upper``, ``value_certified``: :mod:`graspkit._alg1_value_bound`; on the
+        wedge of Example 1 at rho = 4, about 1 s at 1e-3), and where that branch and bound attains a higher
+        value than the search it becomes the answer (``method`` ends in ``"+certify"``).
     certify_budget : int, default 50000
-        At most this many convex solves of the branch and bound.
+        At most this many convex solves of each branch and bound.
 
     Returns
     -------

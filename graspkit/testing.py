@@ -27,6 +27,9 @@ The functions
 :func:`reference_zeta_star_nonneg`
     ``max(zeta*, 0)`` exactly, as a convex program over the unit *ball* of motions (exact because
     ``min_i zeta_i(G_i^T u)`` is concave and positively homogeneous).
+:func:`reference_fixed_rotation_zeta`
+    Paper 003's eq. (40) with the rotation direction fixed, exactly where positive, as one convex program
+    (the contact points within rho on their planes among its variables).
 :func:`polytope_zeta_star_bounds`
     A bracket ``lo <= zeta* <= hi`` for either sign, from inscribed and circumscribed polyhedral
     friction cones (convex hulls with qhull).
@@ -61,6 +64,7 @@ __all__ = [
     "ReferenceClosure",
     "reference_force_closure",
     "reference_zeta_star_nonneg",
+    "reference_fixed_rotation_zeta",
     "polytope_zeta_star_bounds",
     "brute_force_zeta_star",
     "motion_margin",
@@ -552,6 +556,77 @@ def reference_zeta_star_nonneg(grasp: Grasp, kappa: float = 1.0, *, solver_tol: 
     if status not in _SOLVED:
         raise RuntimeError(f"reference_zeta_star_nonneg: clarabel stopped with status {status}")
     return max(float(x[w]), 0.0), x[:w].copy()
+
+
+def reference_fixed_rotation_zeta(grasp: Grasp, rho: float, phi: Any, kappa: float = 1.0, *,
+                                  solver_tol: float = 1e-11) -> tuple[float, np.ndarray]:
+    r"""Paper 003's eq. (40) with the rotation direction fixed, by one convex program: the largest
+    :math:`\min_i \zeta_i(u, r_i)` over unit motions :math:`u = (\varepsilon, s\hat\varphi)`, ``s >= 0``, and
+    contact points :math:`r_i` on the contact's plane within ``rho`` of its nominal point, when positive
+    (0 otherwise, at ``u = 0``).
+
+    Every contact of ``grasp`` is a point on the plane through it with its normal (a bare grasp's regions, or
+    a face's for ``rho <= rho_U``).  With :math:`r_i = r_{0i} + x_i`, :math:`x_i` in the plane, the velocity
+    :math:`\varepsilon + s\hat\varphi\times r_{0i} + \hat\varphi\times(s x_i)` is linear in
+    :math:`(\varepsilon, s, s x_i)`, the disc :math:`\|x_i\| \le \rho` is the cone :math:`\|s x_i\| \le s\rho`,
+    and every :math:`\zeta_i` (eqs. 36-39, this module's own frames) is concave and positively homogeneous in
+    them; over the ball :math:`\|\varepsilon\|^2 + s^2 \le 1` the maximum is attained on the sphere when it is
+    positive.  So this is exact for positive values: :math:`\zeta^*(\rho, \kappa) = \max_{\hat\varphi}` of it
+    wherever :math:`\zeta^* > 0` (the outer maximisation over :math:`\hat\varphi\in S^2` is left to the
+    caller).  Solved with clarabel (the ``test`` extra).
+
+    Returns
+    -------
+    value : float
+    motion : ndarray, shape (6,)
+        ``(epsilon, s * phi_hat)``: norm 1 when ``value > 0``.
+    """
+    ph = np.asarray(phi, dtype=float).reshape(3)
+    ph = ph / np.linalg.norm(ph)
+    contacts = grasp.reduced(kappa).contacts
+    m = len(contacts)
+    nvar = 4 + 2 * m + 1
+    iw = nvar - 1
+    prob = _Conic(nvar)
+    for i, c in enumerate(contacts):
+        F = _own_frame(np.asarray(c.normal, dtype=float) / np.linalg.norm(c.normal))
+        n, o, t = F[:, 0], F[:, 1], F[:, 2]
+        V = np.zeros((3, nvar))  # the velocity at r_0i + x_i, in (eps, s, s x_i)
+        V[:, 0:3] = np.eye(3)
+        V[:, 3] = np.cross(ph, np.asarray(c.position, dtype=float))
+        V[:, 4 + 2 * i] = np.cross(ph, o)
+        V[:, 5 + 2 * i] = np.cross(ph, t)
+        dn_w = n @ V
+        dn_w[iw] -= 1.0  # d_n - w
+        do, dt = o @ V, t @ V
+        ds = np.zeros(nvar)
+        ds[3] = ph @ n  # the spin of s phi_hat
+        mu, ms = c.mu, c.mu_spin
+        if c.model is _FPC:
+            prob.add("nonneg", dn_w)
+        elif c.model is _HARD:
+            prob.add("soc", np.vstack([dn_w, mu * do, mu * dt]))
+        elif c.model is _SFCL:
+            prob.add("soc", np.vstack([dn_w, mu * do, mu * dt]))
+            prob.add("nonneg", np.vstack([dn_w - ms * ds, dn_w + ms * ds]))
+        else:
+            prob.add("soc", np.vstack([dn_w, mu * do, mu * dt, ms * ds]))
+        disc = np.zeros((3, nvar))
+        disc[0, 3] = rho
+        disc[1, 4 + 2 * i] = disc[2, 5 + 2 * i] = 1.0
+        prob.add("soc", disc)
+    ball = np.zeros((5, nvar))
+    ball[1:5, 0:4] = np.eye(4)
+    prob.add("soc", ball, np.r_[1.0, np.zeros(4)])
+    s_row = np.zeros(nvar)
+    s_row[3] = 1.0
+    prob.add("nonneg", s_row)
+    cost = np.zeros(nvar)
+    cost[iw] = -1.0
+    status, x, _ = prob.solve(cost, tol=solver_tol)
+    if status not in _SOLVED:
+        raise RuntimeError(f"reference_fixed_rotation_zeta: clarabel stopped with status {status}")
+    return max(float(x[iw]), 0.0), np.r_[x[0:3], x[3] * ph]
 
 
 # ---------------------------------------------------------------------------------------------

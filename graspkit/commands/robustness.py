@@ -1,7 +1,8 @@
 """``graspkit robustness FILE``: force closure under friction and position uncertainty (paper 003).
 
 * ``--rho R [--kappa K] [--certify]``: Algorithm 1, zeta*(rho, kappa), verdict, motion u*, worst contacts
-  (``--certify``, planar faces: the verdict proven, see :mod:`graspkit._alg1_certificate`);
+  (``--certify``, planar faces: the verdict proven, see :mod:`graspkit._alg1_certificate`, and a positive
+  zeta* bracketed, :mod:`graspkit._alg1_value_bound`);
 * ``--rho-s [--kappa K] [--method direct|bisection|brent]``: Algorithm 2, rho^s (and the bisection table;
   ``direct`` is the structural method on planar faces, with the consistent motion and contacts at rho^s);
 * ``--curve [--kappa-max K] [--points N]``: Algorithm 3, the rho^s-kappa curve and its kappa -> inf
@@ -31,7 +32,7 @@ def _configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--certify", type=float, nargs="?", const=1e-2, default=None, metavar="RTOL",
                    help="planar faces: with --rho-s a certified bracket of rho^s to this relative tolerance "
                         "(default 1e-2; branch and bound, seconds); with --rho a proven verdict (the branch and "
-                        "bound at this resolution)")
+                        "bound at this resolution) and, where zeta* > 0, its value bracketed to it")
     p.add_argument("--upper", type=float, default=None, metavar="R", help="upper end of the rho^s search (default rho_U)")
     p.add_argument("--kappa-max", type=float, default=20.0, metavar="K", help="largest kappa of the curve (default 20)")
     p.add_argument("--points", type=int, default=40, metavar="N", help="points of the curve (default 40)")
@@ -65,6 +66,10 @@ def _run(args: argparse.Namespace) -> int:
         lines += [f"  r{i + 1}* = [" + ", ".join(f"{v:.4f}" for v in r) + "]" for i, r in enumerate(res.worst_contacts)]
         if args.certify is not None:
             lines.append(f"  verdict {'proven' if res.verdict_certified else 'NOT proven'}: {res.certificate}")
+            if res.value_certified is not None:
+                lines.append(f"  certified: {res.zeta_star:.9e} <= zeta* <= {res.zeta_upper:.9e}"
+                             + ("" if res.value_certified else
+                                f" (budget reached before the relative tolerance {args.certify:g})"))
         if args.plot:
             from ..plotting.robustness import plot_regions
 
