@@ -127,3 +127,35 @@ def test_cli_certify_reports_the_bracket(wedge, capsys):
     assert doc["zeta_star"] <= doc["zeta_upper"] <= doc["zeta_star"] * (1 + 1e-3)
     assert main(["robustness", str(EX / "wedge.yaml"), "--rho", "4", "--certify", "1e-3"]) == 0
     assert "<= zeta* <=" in capsys.readouterr().out
+
+
+def test_bracket_with_reduced_friction_and_after_a_rotation():
+    """kappa = 2 (friction halved, eq. 10) on seeded grasp 36 at rho 0.5, and the same grasp rotated about the
+    origin (zeta* depends on the frame's origin through the norm of u = (epsilon, phi), not on its orientation):
+    the brackets agree with each other to their widths, and each holds Algorithm 1's attained value."""
+    from graspkit.testing import random_rotation
+
+    g = seeded_planar_face_grasp(36)
+    rng = np.random.default_rng(3)
+    moved = g.moved(random_rotation(rng), np.zeros(3))
+    out = []
+    for grasp in (g, moved):
+        R._SEED_CACHE.clear()
+        z = R.zeta_star(grasp, 0.5, 2.0, certify=1e-3)
+        assert z.value_certified and z.zeta_star <= z.zeta_upper <= z.zeta_star * (1 + 1e-3)
+        out.append(z)
+    # zeta* is non-decreasing in kappa (less friction, more consistent motions): above kappa = 1's bracket
+    assert out[0].zeta_star > R.zeta_star(g, 0.5, certify=1e-3).zeta_upper
+    lo = max(z.zeta_star for z in out)
+    hi = min(z.zeta_upper for z in out)
+    assert lo <= hi * (1 + 1e-9)
+
+
+def test_fixed_rotation_reference_attains_the_wedge_maximum(wedge):
+    """graspkit.testing.reference_fixed_rotation_zeta at the rotation direction of the wedge's u* (rho = 4)
+    gives zeta*(4) itself (an independent evaluation of Algorithm 1's answer) and a unit motion."""
+    z = R.zeta_star(wedge, 4.0)
+    w, u = reference_fixed_rotation_zeta(wedge.grasp, 4.0, z.motion[3:])
+    assert w == pytest.approx(z.zeta_star, abs=1e-9)
+    assert np.linalg.norm(u) == pytest.approx(1.0, abs=1e-8)
+    assert np.degrees(np.arccos(min(1.0, float(u @ z.motion)))) < 0.01
