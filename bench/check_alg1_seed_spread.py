@@ -27,7 +27,7 @@ Measured (2026-12-15; 20 seeds each; grasps 0-59 and 100-259 at 1.5, 0-259 at 2.
   20 seeds: about 1,350 s on one core;
 * with the escape from the zero plateau (robustness._small_value_escape; this session), no spread: 104 at 1.5
   gives 1.3595813e-3 from all 20 seeds (above seed 5's former 1.1445e-3: the maximum, checked against the
-  fixed-rotation convex program by clarabel, tests/test_alg1_escape.py); 1,254 s of CPU.
+  fixed-rotation convex program by clarabel, tests/test_alg1_escape.py); 1,379 s of CPU (a loaded machine).
 
 Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/check_alg1_seed_spread.py --grasps 100-159 --rho 2.5
 """
