@@ -8,8 +8,10 @@ to Algorithm 1's; and the CPU of Algorithm 1 on the wedge at rho = 2.5 (a value 
 runs and finds nothing) with and without the escape.
 
 Measured (2026-12-15, one BLAS thread): the wedge at rho = 4: rtol 1e-2 484 programs, 1e-3 740, 1e-6 1,500
-(about 1, 1.8 and 3.9 s of CPU: 40-160x Algorithm 1's 24 ms); seeded grasp 0 at 1.5: 1e-3 in 756; seeded grasp
-104 at 1.5 (1.36e-3 beside a zero plateau): not converged within 3,000 programs (the upper end 0.19).
+(1.2, 1.8 and 4.1 s of CPU: 51-173x Algorithm 1's 24 ms); seeded grasp 0 at 1.5: 1e-3 in 756 (1.2 s), 1e-6 not
+within the 50,000 (width 2.3e-5); seeded grasp 36 at 0.5: 1e-6 in 384; seeded grasp 104 at 1.5 (1.36e-3 beside a
+zero plateau, not in this bench): not converged within 3,000 programs (the upper end 0.187).  The escape on the
+wedge at 2.5: the probe is skipped there (rho is not above the structural search's rho^s), so the two times agree.
 
 Run:  OMP_NUM_THREADS=1 PYTHONPATH=. python bench/bench_alg1_value_bound.py [--rtol 1e-2 1e-3 1e-6]
 """

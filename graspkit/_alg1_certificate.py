@@ -99,7 +99,6 @@ def certified(P, rho: float, res, rtol: float, budget: int):
     """``res`` (a :class:`graspkit.robustness.RobustnessResult` of ``P`` at ``rho``) with its verdict
     proven, or corrected (module docstring); ``rtol`` and ``budget`` go to the branch and bound."""
     from . import _rho_s_bound as bd
-    from . import _rho_s_structural as st
 
     tol = res.tolerance
     if res.zeta_star > tol and rho > 0.0:
@@ -116,7 +115,7 @@ def certified(P, rho: float, res, rtol: float, budget: int):
     if rho == 0.0:
         return dataclasses.replace(res, verdict_certified=True, certificate=(
             f"the nominal grasp's certified bracket: zeta* <= {fc0.bracket[1]:.6e}"))
-    D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    D = rb._structural_data(P)
     b = bd.certify(D, rho / D.L, rtol=rtol, max_solves=budget, seeds=_seed_directions(P, res),
                    stop_when_attained=True)
     if math.isfinite(b.upper) and b.upper <= rho:

@@ -979,7 +979,7 @@ def _structural_seed(P: _Problem, rho: float) -> np.ndarray:
     cap = _structural_cap(P, rho)
     hit = P.seeds.get(("structural", cap))
     if hit is None:
-        D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+        D = _structural_data(P)
         res = st.search(D, cap / D.L)
         if math.isfinite(res.value):
             u = np.concatenate([res.eps, res.phi])
@@ -1422,18 +1422,16 @@ def _small_value_escape(P: _Problem, rho: float, best: tuple, tol: float, method
     the wedge the bisection of Algorithm 2 to 4e-9 meets several values within the tolerance below
     rho^s = 2.5, and the probe costs ~30 ms at each).  On the 786-case set (seeded grasps 0-259 at rho
     0.5, 1.5 and 2.5, the wedge at 6 radii) only grasp 104 at 1.5 changed (0 -> 1.3595813e-3)."""
-    G, X = np.zeros((0, len(P.r0))), np.zeros((0, len(P.r0), 2))
     v_s = P.seeds.get(("structural_value", _structural_cap(P, rho)))
-    if best[1] > tol or (v_s is not None and rho < v_s):
-        probe = False
-    U = _escape_probe(P, rho) if probe else np.zeros((0, 6))
-    if len(U):
-        G, X = _margins(P, U, rho)
-    h = G.min(axis=1) if len(U) else np.zeros(0)
-    pick = [int(k) for k in np.argsort(-h, kind="stable")[:_ESCAPE_STARTS] if h[k] > tol]
-    starts = [(U[k], X[k]) for k in pick]
+    starts = []
     if best[1] > tol:
-        starts.insert(0, (best[0], best[3]))
+        starts.append((best[0], best[3]))
+    elif probe and not (v_s is not None and rho < v_s):
+        U = _escape_probe(P, rho)
+        if len(U):
+            G, X = _margins(P, U, rho)
+            h = G.min(axis=1)
+            starts = [(U[k], X[k]) for k in np.argsort(-h, kind="stable")[:_ESCAPE_STARTS] if h[k] > tol]
     if not starts:
         return best, method
     ends = [r.u for r in _alg1_joint.joint_maximize_many(_joint(P), np.array([u for u, _ in starts]),
