@@ -812,7 +812,8 @@ class RobustnessResult:
         (curved regions), ``"force-closure"`` (``rho = 0``: the fixed-contact optimum of
         :func:`graspkit.closure.force_closure`, certified there); see the module docstring.
         ``"+certify"`` is appended when the branch and bound of ``certify`` found a consistent motion
-        that Algorithm 1 had missed (the answer is then that motion's, polished).
+        that Algorithm 1 had missed (the answer is then that motion's, polished), ``"+escape"`` when the
+        search near zero (:func:`_small_value_escape`) raised the value.
     verdict_certified : bool or None
         With ``certify``: whether the verdict is proven (``None`` without ``certify``).  *Not
         force-closure* (or marginal) is proven by the attained point itself (re-evaluated);
