@@ -22,7 +22,9 @@ no such bound (their normal varies over the region) and are refused.
 
 A positive value is bracketed as well (:func:`_value_certified`): :mod:`graspkit._alg1_value_bound` bounds
 :math:`\zeta^*` from above by a branch and bound over the rotation directions to the same relative
-tolerance, and where it attains more than Algorithm 1 did, that motion, polished, is the answer.
+tolerance, and where it attains more than Algorithm 1 did, that motion, polished, is the answer.  At
+``rho = 0`` the value of either sign is bracketed by the nominal grasp's certified bracket
+(:func:`graspkit.closure.force_closure` with ``bracket_rtol`` the same tolerance).
 """
 
 from __future__ import annotations
@@ -101,20 +103,31 @@ def certified(P, rho: float, res, rtol: float, budget: int):
     from . import _rho_s_bound as bd
 
     tol = res.tolerance
-    if res.zeta_star > tol and rho > 0.0:
+    fc0 = None
+    if rho == 0.0:
+        # zeta*(0) is the nominal grasp's force-closure quality: its certified bracket, refined to rtol, bounds
+        # the value of either sign
+        fc0 = force_closure(rb._grasp_at(P, P.r0), 1.0, random_starts=0, bracket_rtol=rtol)
+        upper = max(float(fc0.bracket[1]), res.zeta_star)
+        done = upper - res.zeta_star <= rtol * abs(res.zeta_star)
+        res = dataclasses.replace(res, zeta_upper=upper, value_certified=done, certificate=(
+            f"; zeta* <= {upper:.9e} (the nominal grasp's certified bracket"
+            + ("" if done else ", wider than the relative tolerance") + ")"))
+    elif res.zeta_star > tol:
         res = _value_certified(P, rho, res, rtol, budget)
     if res.zeta_star >= -tol:
         ok, zmin = _attained(P, rho, res)
         text = (f"attained: min_i zeta_i = {zmin:.6e} at the returned motion and contacts" if ok else
                 f"not proven: the returned point gives min_i zeta_i = {zmin:.6e}")
         return dataclasses.replace(res, verdict_certified=ok, certificate=text + res.certificate)
-    fc0 = force_closure(rb._grasp_at(P, P.r0), 1.0, random_starts=0)
+    if fc0 is None:
+        fc0 = force_closure(rb._grasp_at(P, P.r0), 1.0, random_starts=0)
     if not fc0.force_closure:  # pragma: no cover - zeta*(rho) >= zeta*(0): Algorithm 1 cannot say otherwise
         return dataclasses.replace(res, verdict_certified=False,
                                    certificate="not proven: the nominal grasp is not certified force-closure")
     if rho == 0.0:
         return dataclasses.replace(res, verdict_certified=True, certificate=(
-            f"the nominal grasp's certified bracket: zeta* <= {fc0.bracket[1]:.6e}"))
+            f"the nominal grasp's certified bracket: zeta* <= {res.zeta_upper:.9e}"))
     D = rb._structural_data(P)
     b = bd.certify(D, rho / D.L, rtol=rtol, max_solves=budget, seeds=_seed_directions(P, res),
                    stop_when_attained=True)

@@ -828,10 +828,11 @@ class RobustnessResult:
     zeta_upper : float
         With ``certify`` on planar faces and a positive value: a certified upper bound of :math:`\zeta^*`
         (branch and bound over the rotation directions, :mod:`graspkit._alg1_value_bound`), so that
-        ``zeta_star <= zeta* <= zeta_upper``; ``nan`` otherwise.
+        ``zeta_star <= zeta* <= zeta_upper``; at ``rho = 0`` for either sign (the nominal grasp's certified
+        bracket, :func:`graspkit.closure.force_closure`); ``nan`` otherwise.
     value_certified : bool or None
-        With ``certify`` and a positive value: whether ``zeta_upper <= (1 + certify) zeta_star`` was reached
-        within ``certify_budget`` programs (``None`` otherwise).
+        Where ``zeta_upper`` is set: whether ``zeta_upper - zeta_star <= certify * |zeta_star|`` was reached
+        (within ``certify_budget`` programs; ``None`` where ``zeta_upper`` is not set).
     """
 
     zeta_star: float

@@ -159,3 +159,20 @@ def test_fixed_rotation_reference_attains_the_wedge_maximum(wedge):
     assert w == pytest.approx(z.zeta_star, abs=1e-9)
     assert np.linalg.norm(u) == pytest.approx(1.0, abs=1e-8)
     assert np.degrees(np.arccos(min(1.0, float(u @ z.motion)))) < 0.01
+
+
+@pytest.mark.parametrize("which", ["wedge", "seeded 214"])
+def test_rho_zero_bracket_of_either_sign(wedge, which):
+    """rho = 0: zeta* is the nominal grasp's force-closure quality (negative on the wedge, paper 003 Example 1's
+    zeta*(0); zero or positive on seeded grasp 214, whose rho^s is 0); certify brackets it with the certified
+    bracket of graspkit.closure.force_closure refined to the tolerance."""
+    from graspkit.closure import force_closure
+
+    g = wedge if which == "wedge" else seeded_planar_face_grasp(214)
+    z = R.zeta_star(g, 0.0, certify=1e-3)
+    assert z.zeta_star <= z.zeta_upper
+    assert z.value_certified == (z.zeta_upper - z.zeta_star <= 1e-3 * abs(z.zeta_star))
+    fc = force_closure(wedge.grasp if which == "wedge" else g)
+    assert fc.bracket[0] - 1e-12 <= z.zeta_upper and z.zeta_star <= fc.bracket[1] + 1e-12
+    if which == "wedge":
+        assert z.force_closure and z.verdict_certified and z.value_certified and z.zeta_upper < 0
