@@ -2036,7 +2036,7 @@ def _rho_s_structural(P: _Problem, upper: float, tol_rho: float, sphere_samples:
             cont.nominal_force_closure = bool(fc0.force_closure)
         if not fc0.force_closure:  # a consistent motion at rho = 0 (marginal counts as not force-closure)
             return RhoSResult(0.0, 1.0, "direct", upper, False, (), 1, (0.0, 0.0), rho_U)
-    D = st.structural_data(P.r0, P.n, P.o, P.t, P.code, P.mu, P.mu_s)
+    D = _structural_data(P)
     tau_min = min(1e-6, max(1e-13, tol_rho / (2.0 * D.nu * D.L)))
     cap = 1.05 * upper / D.L
     prev = cont.previous() if cont is not None and certify is None else None
